@@ -1,0 +1,181 @@
+"""The backend is a value: `CPU()` or `CUDA(device)`.
+
+It compiles the plain physics functions for its target (`jit`), wraps a per-particle function in
+a launcher that runs it once per particle (`launcher`), and moves arrays (`to_device`,
+`to_host`). The algorithms that cannot be written once (sorting by cell, reductions) live in
+gsph.cpu and gsph.cuda behind the same `Kernels` interface.
+"""
+
+from __future__ import annotations
+
+import os
+import numpy as np
+from numba import cuda  # module level: the simulator swaps this global inside kernels
+
+# No `nnan`/`ninf`: the health check must still see NaN and inf.
+CPU_FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
+
+
+def simulator_active() -> bool:
+    return os.environ.get("NUMBA_ENABLE_CUDASIM", "0") not in ("", "0")
+
+
+class CPU:
+    """numba njit(parallel=True) on the host."""
+
+    name = "cpu"
+
+    def __repr__(self):
+        return "CPU()"
+
+    def jit(self, fn, fastmath=True):
+        from numba import njit
+
+        return njit(cache=True, fastmath=CPU_FASTMATH if fastmath else False)(fn)
+
+    def launcher(self, fn):
+        from numba import njit, prange
+
+        def launch(n, *args):
+            for i in prange(n):
+                fn(np.uint32(i), *args)
+
+        compiled = njit(parallel=True, cache=True)(launch)
+
+        def run(n, *args):
+            compiled(n, *args)
+
+        return run
+
+    def to_device(self, a):
+        return np.ascontiguousarray(a)
+
+    def to_host(self, a):
+        return np.asarray(a)
+
+    def empty(self, shape, dtype):
+        return np.empty(shape, dtype)
+
+    def zeros(self, shape, dtype):
+        return np.zeros(shape, dtype)
+
+    def kernels(self, phys):
+        from .cpu.kernels import CPUKernels
+
+        return _cached(CPUKernels, self, phys)
+
+    def describe(self) -> str:
+        from numba import config
+
+        return f"cpu (numba njit, {config.NUMBA_NUM_THREADS} threads)"
+
+    def synchronize(self):
+        pass
+
+
+class CUDA:
+    """numba.cuda kernels on one GPU (or the CUDA simulator when NUMBA_ENABLE_CUDASIM=1)."""
+
+    name = "cuda"
+    threads_per_block = 128
+
+    def __init__(self, device: int = 0):
+        from numba import cuda
+
+        self.device = device
+        if not simulator_active():
+            cuda.select_device(device)
+
+    def __repr__(self):
+        return f"CUDA({self.device})"
+
+    def jit(self, fn, fastmath=True):
+        from numba import cuda
+
+        return cuda.jit(device=True, fastmath=fastmath)(fn)
+
+    def launcher(self, fn, fastmath=True):
+        def kernel(n, *args):
+            i = cuda.grid(1)
+            if i < n:
+                fn(np.uint32(i), *args)
+
+        compiled = cuda.jit(fastmath=fastmath)(kernel)
+        tpb = self.threads_per_block
+
+        def run(n, *args):
+            if n > 0:
+                compiled[(n + tpb - 1) // tpb, tpb](np.uint32(n), *args)
+
+        run.kernel = compiled
+        return run
+
+    def to_device(self, a):
+        from numba import cuda
+
+        return cuda.to_device(np.ascontiguousarray(a))
+
+    def to_host(self, a):
+        return a.copy_to_host()
+
+    def empty(self, shape, dtype):
+        from numba import cuda
+
+        return cuda.device_array(shape, dtype)
+
+    def zeros(self, shape, dtype):
+        from numba import cuda
+
+        return cuda.to_device(np.zeros(shape, dtype))
+
+    def kernels(self, phys):
+        from .cuda.kernels import CUDAKernels
+
+        return _cached(CUDAKernels, self, phys)
+
+    def describe(self) -> str:
+        from numba import cuda
+
+        if simulator_active():
+            return "cuda (numba CUDA simulator)"
+        dev = cuda.get_current_device()
+        name = dev.name.decode() if isinstance(dev.name, bytes) else dev.name
+        return f"cuda ({name}, compute capability {dev.compute_capability[0]}.{dev.compute_capability[1]})"
+
+    def synchronize(self):
+        from numba import cuda
+
+        cuda.synchronize()
+
+
+_KERNELS: dict = {}
+
+
+def _cached(cls, backend, phys):
+    # Compiled kernels are cached by (backend, Physics record): the record is the key.
+    key = (cls.__name__, repr(backend), phys)
+    if key not in _KERNELS:
+        _KERNELS[key] = cls(backend, phys)
+    return _KERNELS[key]
+
+
+def gpu_available() -> bool:
+    if simulator_active():
+        return False
+    try:
+        from numba import cuda
+
+        return bool(cuda.is_available()) and len(cuda.gpus) > 0
+    except Exception:
+        return False
+
+
+def select(name: str = "auto", device: int = 0):
+    """'cpu', 'cuda' or 'auto' (CUDA when a real GPU is present, else the CPU)."""
+    if name == "auto":
+        name = "cuda" if gpu_available() else "cpu"
+    if name == "cpu":
+        return CPU()
+    if name == "cuda":
+        return CUDA(device)
+    raise ValueError(f"backend {name!r}: allowed cpu, cuda, auto")

@@ -1,0 +1,110 @@
+"""`gsph CASE.toml` (= `gsph run CASE.toml`), `gsph validate`, `gsph schema`, `gsph info`.
+
+Exit codes: 0 done, 2 bad input (nothing compiled or written), 3 the run became unstable (the
+last good state was saved), 130 interrupted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from .case import CaseError, json_schema, load_case, reference_markdown, resolved_toml
+
+COMMANDS = ("run", "validate", "schema", "info")
+
+
+def _case_args(p):
+    p.add_argument("case", help="case file (TOML)")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a case key, e.g. --set sph.dp=0.01 (repeatable)")
+
+
+def parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="gsph", description="GPU weakly-compressible SPH for coastal engineering")
+    sub = ap.add_subparsers(dest="command")
+    run = sub.add_parser("run", help="run a case (the default command)")
+    _case_args(run)
+    run.add_argument("--backend", choices=("auto", "cpu", "cuda"), default=None,
+                     help="override run.backend (auto: CUDA when a GPU is present)")
+    run.add_argument("--device", type=int, default=0, help="GPU index for the cuda backend")
+    run.add_argument("--out", default=None, help="output directory (overrides output.dir)")
+    run.add_argument("--quiet", action="store_true", help="no progress lines")
+    val = sub.add_parser("validate", help="check a case file and print it with every default filled in")
+    _case_args(val)
+    sch = sub.add_parser("schema", help="print the case JSON Schema (or the Markdown reference)")
+    sch.add_argument("--markdown", action="store_true", help="the key reference as Markdown")
+    sub.add_parser("info", help="versions and the backends this machine offers")
+    return ap
+
+
+def main(argv=None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and argv[0] not in COMMANDS and not argv[0].startswith("-"):
+        argv.insert(0, "run")
+    args = parser().parse_args(argv)
+    if args.command is None:
+        parser().print_help()
+        return 2
+    if args.command == "schema":
+        print(reference_markdown() if args.markdown else json.dumps(json_schema(), indent=2) + "\n", end="")
+        return 0
+    if args.command == "info":
+        return _info()
+    try:
+        overrides = list(args.overrides)
+        if args.command == "run" and args.backend is not None:
+            overrides.append(f"run.backend={args.backend}")
+        if args.command == "run" and args.out is not None:
+            overrides.append(f"output.dir={json.dumps(args.out)}")
+        case = load_case(args.case, overrides)
+    except CaseError as err:
+        for m in err.messages:
+            print(f"gsph: error: {err.source}: {m}", file=sys.stderr)
+        return 2
+    if args.command == "validate":
+        print(resolved_toml(case), end="")
+        print(f"gsph: {args.case}: valid", file=sys.stderr)
+        return 0
+    return _run(case, args)
+
+
+def _run(case, args) -> int:
+    from . import backend as backends
+    from .simulation import SimulationError, Simulation
+
+    try:
+        be = backends.select(case.run.backend, args.device)
+    except Exception as exc:  # no GPU, no driver: say so before anything is written
+        print(f"gsph: error: run.backend = {case.run.backend!r}: {exc}", file=sys.stderr)
+        return 2
+    try:
+        sim = Simulation(case, backend=be)
+        sim.run(progress=not args.quiet)
+    except SimulationError as err:
+        print(f"gsph: error: {err}", file=sys.stderr)
+        return 3
+    except KeyboardInterrupt:
+        print("gsph: interrupted", file=sys.stderr)
+        return 130
+    print(f"gsph: output in {sim.out_dir}")
+    return 0
+
+
+def _info() -> int:
+    from . import __version__
+    from . import backend as backends
+
+    import numba
+    import numpy
+
+    print(f"gsph {__version__}; numba {numba.__version__}; numpy {numpy.__version__}")
+    print(f"cuda GPU available: {backends.gpu_available()}")
+    try:
+        from mpi4py import MPI
+
+        print("MPI:", MPI.Get_library_version().splitlines()[0])
+    except Exception as exc:
+        print(f"MPI: not available ({exc})")
+    return 0

@@ -1,0 +1,1 @@
+"""CUDA backend: numba.cuda launchers, the counting sort by cell and the reductions."""

@@ -1,0 +1,217 @@
+"""The GPU side of `Kernels`: a counting sort by cell (atomics, a scan, a scatter, then each cell
+ordered by particle id so that every run and the CPU backend sum in the same order) and the
+block reductions behind the time step and the health check. Nothing leaves the device inside a
+step except the four numbers of the reduction."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import cuda
+
+from ..kernels_base import KernelsBase
+
+SCAN_BLOCK = 512  # elements per scan block (two per thread)
+U1 = np.uint32(1)
+U0 = np.uint32(0)
+
+
+@cuda.jit
+def _count_cells(cellid, counts, slot):
+    i = cuda.grid(1)
+    if i < cellid.shape[0]:
+        slot[i] = cuda.atomic.add(counts, cellid[i], U1)
+
+
+@cuda.jit
+def _scan_blocks(data, out, block_sums):
+    """Exclusive scan of each block of SCAN_BLOCK elements (Blelloch, in shared memory)."""
+    temp = cuda.shared.array(SCAN_BLOCK, np.uint32)
+    tid = cuda.threadIdx.x
+    base = cuda.blockIdx.x * SCAN_BLOCK
+    n = data.shape[0]
+    for k in range(2):
+        g = base + 2 * tid + k
+        temp[2 * tid + k] = data[g] if g < n else U0
+    offset = 1
+    d = SCAN_BLOCK >> 1
+    while d > 0:
+        cuda.syncthreads()
+        if tid < d:
+            ai = offset * (2 * tid + 1) - 1
+            bi = offset * (2 * tid + 2) - 1
+            temp[bi] += temp[ai]
+        offset <<= 1
+        d >>= 1
+    if tid == 0:
+        block_sums[cuda.blockIdx.x] = temp[SCAN_BLOCK - 1]
+        temp[SCAN_BLOCK - 1] = U0
+    d = 1
+    while d < SCAN_BLOCK:
+        offset >>= 1
+        cuda.syncthreads()
+        if tid < d:
+            ai = offset * (2 * tid + 1) - 1
+            bi = offset * (2 * tid + 2) - 1
+            t = temp[ai]
+            temp[ai] = temp[bi]
+            temp[bi] += t
+        d <<= 1
+    cuda.syncthreads()
+    for k in range(2):
+        g = base + 2 * tid + k
+        if g < out.shape[0]:
+            out[g] = temp[2 * tid + k]
+
+
+@cuda.jit
+def _add_block_sums(out, sums):
+    g = cuda.grid(1)
+    if g < out.shape[0]:
+        out[g] += sums[g // SCAN_BLOCK]
+
+
+def exclusive_scan(data, out):
+    """out[k] = sum(data[:k]) for k < len(out) (len(out) may be len(data) + 1: the total)."""
+    n = out.shape[0]
+    nblocks = (n + SCAN_BLOCK - 1) // SCAN_BLOCK
+    sums = cuda.device_array(nblocks, np.uint32)
+    _scan_blocks[nblocks, SCAN_BLOCK // 2](data, out, sums)
+    if nblocks > 1:
+        scanned = cuda.device_array(nblocks, np.uint32)
+        exclusive_scan(sums, scanned)
+        _add_block_sums[(n + 255) // 256, 256](out, scanned)
+
+
+@cuda.jit
+def _scatter(cellid, slot, offset, perm):
+    i = cuda.grid(1)
+    if i < cellid.shape[0]:
+        perm[offset[cellid[i]] + slot[i]] = np.uint32(i)
+
+
+@cuda.jit
+def _order_cells(offset, pid, perm):
+    # Insertion sort of each cell's particles by id: cells hold tens of particles.
+    c = cuda.grid(1)
+    if c < offset.shape[0] - 1:
+        start = offset[c]
+        end = offset[c + 1]
+        k = start + U1
+        while k < end:
+            p = perm[k]
+            key = pid[p]
+            m = k
+            while m > start and pid[perm[m - U1]] > key:
+                perm[m] = perm[m - U1]
+                m -= U1
+            perm[m] = p
+            k += U1
+
+
+@cuda.jit
+def _gather_rows(src, perm, dst):
+    k = cuda.grid(1)
+    if k < perm.shape[0]:
+        p = perm[k]
+        for c in range(src.shape[1]):
+            dst[k, c] = src[p, c]
+
+
+@cuda.jit
+def _gather(src, perm, dst):
+    k = cuda.grid(1)
+    if k < perm.shape[0]:
+        dst[k] = src[perm[k]]
+
+
+STATS_THREADS = 256
+
+
+def _make_stats_kernel(stats, F):
+    ZERO = F(0.0)
+    BIG = np.int64(1) << np.int64(40)
+
+    @cuda.jit
+    def stats_kernel(posm, velr, acc, kind, gridf, problem, fres, ires):
+        sa = cuda.shared.array(STATS_THREADS, F)
+        sv = cuda.shared.array(STATS_THREADS, F)
+        sb = cuda.shared.array(STATS_THREADS, np.int64)
+        tid = cuda.threadIdx.x
+        i = cuda.grid(1)
+        a2 = ZERO; v2 = ZERO; bad = BIG
+        if i < posm.shape[0]:
+            a2, v2, pr = stats(np.uint32(i), posm, velr, acc, kind, gridf)
+            problem[i] = pr
+            if pr != np.uint8(0):
+                # most telling problem first (lowest code), then the lowest index
+                bad = (np.int64(pr) << np.int64(32)) + np.int64(i)
+        sa[tid] = a2; sv[tid] = v2; sb[tid] = bad
+        s = STATS_THREADS // 2
+        while s > 0:
+            cuda.syncthreads()
+            if tid < s:
+                sa[tid] = max(sa[tid], sa[tid + s])
+                sv[tid] = max(sv[tid], sv[tid + s])
+                sb[tid] = min(sb[tid], sb[tid + s])
+            s //= 2
+        if tid == 0:
+            cuda.atomic.max(fres, 0, sa[0])
+            cuda.atomic.max(fres, 1, sv[0])
+            cuda.atomic.min(ires, 0, sb[0])
+
+    return stats_kernel
+
+
+def _grid(n, tpb=256):
+    return (max(n, 1) + tpb - 1) // tpb, tpb
+
+
+class CUDAKernels(KernelsBase):
+    def __init__(self, backend, phys):
+        super().__init__(backend, phys)
+        self._stats_kernel = _make_stats_kernel(self.stats_fn, self.F)
+
+    def _init_workspace(self, ws):
+        ws.counts = cuda.device_array(ws.grid.ncells, np.uint32)
+        ws.slot = cuda.device_array(ws.n, np.uint32)
+        ws.perm = cuda.device_array(ws.n, np.uint32)
+        ws.cellid_spare = cuda.device_array(ws.n, np.uint32)
+        ws.problem = cuda.device_array(ws.n, np.uint8)
+        ws.fres = cuda.device_array(2, self.F)
+        ws.ires = cuda.device_array(1, np.int64)
+        ws.fres0 = np.zeros(2, self.F)
+        ws.ires0 = np.full(1, 1 << 40, np.int64)
+
+    def sort(self, ws):
+        s = ws.state
+        n = ws.n
+        self.launch_cells(n, s.posm, ws.gridf, ws.gridn, ws.cellid)
+        ws.counts[:] = 0
+        _count_cells[_grid(n)](ws.cellid, ws.counts, ws.slot)
+        exclusive_scan(ws.counts, ws.offset)
+        _scatter[_grid(n)](ws.cellid, ws.slot, ws.offset, ws.perm)
+        _order_cells[_grid(ws.grid.ncells)](ws.offset, s.pid, ws.perm)
+        d = ws.spare
+        for name in ("posm", "velr", "acc"):
+            _gather_rows[_grid(n)](getattr(s, name), ws.perm, getattr(d, name))
+        _gather[_grid(n)](s.kind, ws.perm, d.kind)
+        _gather[_grid(n)](s.pid, ws.perm, d.pid)
+        _gather[_grid(n)](ws.cellid, ws.perm, ws.cellid_spare)
+        ws.cellid, ws.cellid_spare = ws.cellid_spare, ws.cellid
+        ws.swap()
+
+    def stats(self, ws, posm=None, velr=None, acc=None):
+        s = ws.state
+        ws.fres.copy_to_device(ws.fres0)
+        ws.ires.copy_to_device(ws.ires0)
+        self._stats_kernel[_grid(ws.n, STATS_THREADS)](
+            s.posm if posm is None else posm, s.velr if velr is None else velr,
+            s.acc if acc is None else acc, s.kind, ws.gridf, ws.problem, ws.fres, ws.ires)
+        f = ws.fres.copy_to_host()
+        key = int(ws.ires.copy_to_host()[0])
+        if key != 1 << 40:
+            k = key & 0xFFFFFFFF
+            return 0.0, 0.0, k, key >> 32
+        return float(f[0]), float(f[1]), -1, 0

@@ -1,0 +1,1 @@
+"""Output: CF NetCDF particle snapshots (netcdf), HDF5 checkpoints (checkpoint)."""

@@ -1,0 +1,90 @@
+"""What both backends' `Kernels` share: compiling the composed per-particle functions and the
+order of the buffers. A subclass supplies the neighbour sort and the reductions."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import pairs
+from .state import ARRAYS, ParticleState
+from .physics.updates import make_updates
+
+
+class Workspace:
+    """The arrays of one run on one backend (attributes set by `KernelsBase.workspace`)."""
+
+    def swap(self):
+        self.state, self.spare = self.spare, self.state
+
+
+class KernelsBase:
+    def __init__(self, backend, phys):
+        self.backend = backend
+        self.phys = phys
+        F = phys.float_type
+        self.F = F
+        b = backend
+        # fastmath for the arithmetic passes; the cell index and the health check stay exact
+        fast = self._jit(fastmath=phys.precision == "single" or b.name == "cpu")
+        exact = self._jit(fastmath=False)
+        predict, correct, kick_drift, kick = make_updates(F, fast)
+        self.launch_forces = b.launcher(pairs.make_force_particle(phys, fast))
+        self.launch_cells = b.launcher(pairs.make_cell_of(phys, exact))
+        self.launch_predict = b.launcher(predict)
+        self.launch_correct = b.launcher(correct)
+        self.launch_kick_drift = b.launcher(kick_drift)
+        self.launch_kick = b.launcher(kick)
+        self.stats_fn = pairs.make_particle_stats(phys, exact)
+        self.compiled = ["forces", "cells", "predict", "correct", "kick_drift", "kick", "stats"]
+
+    def workspace(self, state, grid, prm):
+        """Device buffers for a run: the state, its spare (the last good state after a sort),
+        the predictor's buffers and the cell arrays."""
+        b = self.backend
+        ws = Workspace()
+        ws.n = state.n
+        ws.state = ParticleState(**{k: b.to_device(getattr(state, k)) for k in ARRAYS})
+        ws.spare = ParticleState(**{k: b.empty(getattr(state, k).shape, getattr(state, k).dtype) for k in ARRAYS})
+        ws.posm_p = b.empty(state.posm.shape, self.F)
+        ws.velr_p = b.empty(state.velr.shape, self.F)
+        ws.acc_p = b.empty(state.acc.shape, self.F)
+        ws.cellid = b.empty((ws.n,), np.uint32)
+        ws.grid = grid
+        ws.gridf = b.to_device(grid.gridf.astype(self.F))
+        ws.gridn = b.to_device(grid.gridn.astype(np.uint32))
+        ws.offset = b.zeros((grid.ncells + 1,), np.uint32)
+        ws.prm = b.to_device(prm.astype(self.F))
+        ws.rho0 = self.F(prm[pairs.P_RHO0])
+        self._init_workspace(ws)
+        return ws
+
+    def _init_workspace(self, ws):
+        pass
+
+    def _jit(self, fastmath):
+        backend = self.backend
+
+        def jit(fn):
+            return backend.jit(fn, fastmath=fastmath)
+
+        return jit
+
+    # the passes ---------------------------------------------------------------------------
+    def forces(self, ws, posm, velr, acc):
+        self.launch_forces(ws.n, posm, velr, ws.state.kind, ws.cellid, ws.offset, ws.gridn, ws.prm, acc)
+
+    def predict(self, ws, dt):
+        s = ws.state
+        self.launch_predict(ws.n, s.posm, s.velr, s.acc, s.kind, self.F(dt), ws.rho0, ws.posm_p, ws.velr_p)
+
+    def correct(self, ws, dt):
+        s = ws.state
+        self.launch_correct(ws.n, s.posm, s.velr, ws.acc_p, s.kind, self.F(dt), ws.rho0)
+
+    def kick_drift(self, ws, dt):
+        s = ws.state
+        self.launch_kick_drift(ws.n, s.posm, s.velr, s.acc, s.kind, self.F(dt), ws.rho0)
+
+    def kick(self, ws, dt):
+        s = ws.state
+        self.launch_kick(ws.n, s.posm, s.velr, s.acc, s.kind, self.F(dt), ws.rho0)

@@ -1,0 +1,74 @@
+"""Per-particle time-integration updates (the particle math of the integrators).
+
+Fluid particles move; fixed boundary particles (dynamic boundary condition) keep position and
+zero velocity and only integrate their density, which is kept >= rho0 so that walls never pull
+fluid in (as DualSPHysics does for its dynamic boundaries).
+"""
+
+import numpy as np
+
+FLUID = 0
+
+
+def make_updates(F, jit=lambda f: f):
+    HALF = F(0.5)
+    U0 = np.uint32(0); U1 = np.uint32(1); U2 = np.uint32(2); U3 = np.uint32(3)
+    FLUID_K = np.uint8(FLUID)
+
+    def predict(i, posm, velr, acc, kind, dt, rho0, posm_p, velr_p):
+        """Predictor of the predictor-corrector: the state at t + dt/2 into (posm_p, velr_p)."""
+        hdt = HALF * dt
+        posm_p[i, U3] = posm[i, U3]
+        if kind[i] == FLUID_K:
+            posm_p[i, U0] = posm[i, U0] + hdt * velr[i, U0]
+            posm_p[i, U1] = posm[i, U1] + hdt * velr[i, U1]
+            posm_p[i, U2] = posm[i, U2] + hdt * velr[i, U2]
+            velr_p[i, U0] = velr[i, U0] + hdt * acc[i, U0]
+            velr_p[i, U1] = velr[i, U1] + hdt * acc[i, U1]
+            velr_p[i, U2] = velr[i, U2] + hdt * acc[i, U2]
+            velr_p[i, U3] = velr[i, U3] + hdt * acc[i, U3]
+        else:
+            posm_p[i, U0] = posm[i, U0]; posm_p[i, U1] = posm[i, U1]; posm_p[i, U2] = posm[i, U2]
+            velr_p[i, U0] = velr[i, U0]; velr_p[i, U1] = velr[i, U1]; velr_p[i, U2] = velr[i, U2]
+            velr_p[i, U3] = max(velr[i, U3] + hdt * acc[i, U3], rho0)
+
+    def correct(i, posm, velr, acc_p, kind, dt, rho0):
+        """Corrector: from the state at t with the rates at t + dt/2 to t + dt (in place);
+        positions advance with the mean of the old and the new velocity."""
+        if kind[i] == FLUID_K:
+            u0 = velr[i, U0]; v0 = velr[i, U1]; w0 = velr[i, U2]
+            u1 = u0 + dt * acc_p[i, U0]; v1 = v0 + dt * acc_p[i, U1]; w1 = w0 + dt * acc_p[i, U2]
+            posm[i, U0] += HALF * dt * (u0 + u1)
+            posm[i, U1] += HALF * dt * (v0 + v1)
+            posm[i, U2] += HALF * dt * (w0 + w1)
+            velr[i, U0] = u1; velr[i, U1] = v1; velr[i, U2] = w1
+            velr[i, U3] += dt * acc_p[i, U3]
+        else:
+            velr[i, U3] = max(velr[i, U3] + dt * acc_p[i, U3], rho0)
+
+    def kick_drift(i, posm, velr, acc, kind, dt, rho0):
+        """Symplectic (kick-drift-kick leapfrog) first half: half kick with the rates at t,
+        then a full drift with the half-step velocity."""
+        hdt = HALF * dt
+        if kind[i] == FLUID_K:
+            u = velr[i, U0] + hdt * acc[i, U0]
+            v = velr[i, U1] + hdt * acc[i, U1]
+            w = velr[i, U2] + hdt * acc[i, U2]
+            velr[i, U0] = u; velr[i, U1] = v; velr[i, U2] = w
+            velr[i, U3] += hdt * acc[i, U3]
+            posm[i, U0] += dt * u; posm[i, U1] += dt * v; posm[i, U2] += dt * w
+        else:
+            velr[i, U3] = max(velr[i, U3] + hdt * acc[i, U3], rho0)
+
+    def kick(i, posm, velr, acc, kind, dt, rho0):
+        """Symplectic second half: half kick with the rates at t + dt."""
+        hdt = HALF * dt
+        if kind[i] == FLUID_K:
+            velr[i, U0] += hdt * acc[i, U0]
+            velr[i, U1] += hdt * acc[i, U1]
+            velr[i, U2] += hdt * acc[i, U2]
+            velr[i, U3] += hdt * acc[i, U3]
+        else:
+            velr[i, U3] = max(velr[i, U3] + hdt * acc[i, U3], rho0)
+
+    return jit(predict), jit(correct), jit(kick_drift), jit(kick)

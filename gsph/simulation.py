@@ -1,0 +1,268 @@
+"""The run: scene -> compiled kernels -> time loop with schedules, progress and health checks.
+
+A step that produces a non-finite value or sends a particle out of the domain stops the run at
+once: the message names the step, the particle id and the quantity, and the state before that
+step (the spare buffers of the cell sort) is written as a checkpoint and a particle snapshot.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import backend as backends
+from .case import Case, resolved_toml
+from .grid import Grid
+from .integrators import make_integrator
+from .pairs import PROBLEM_OUTSIDE, make_params
+from .physics.record import Physics
+from .scene import build_scene
+
+QUANTITIES = (("posm", ("x", "y", "z", "mass")), ("velr", ("u", "v", "w", "rho")),
+              ("acc", ("ax", "ay", "az", "drho/dt")))
+
+
+class SimulationError(RuntimeError):
+    """The run became unphysical; `checkpoint` is the path of the last good state."""
+
+    def __init__(self, message, step=None, particle=None, quantity=None, checkpoint=None):
+        super().__init__(message)
+        self.step, self.particle, self.quantity, self.checkpoint = step, particle, quantity, checkpoint
+
+
+@dataclass
+class RunStats:
+    steps: int = 0
+    wall: float = 0.0
+    first_step_wall: float = 0.0
+    dt_min: float = math.inf
+    dt_max: float = 0.0
+    dt_sum: float = 0.0
+    limits: dict = field(default_factory=lambda: {"force": 0, "acoustic": 0, "skin": 0, "dt_max": 0})
+
+    def steps_per_second(self) -> float:
+        # the first step carries the compilation: leave it out when there are others
+        if self.steps > 1 and self.wall > self.first_step_wall:
+            return (self.steps - 1) / (self.wall - self.first_step_wall)
+        return self.steps / self.wall if self.wall > 0 else 0.0
+
+
+class Simulation:
+    def __init__(self, case: Case, backend=None, out_dir: str | Path | None = None,
+                 write_output: bool = True, log=None):
+        self.case = case
+        self.phys = Physics.from_case(case)
+        self.backend = backend if backend is not None else backends.select(case.run.backend)
+        self.out_dir = Path(out_dir) if out_dir is not None else case.output_dir
+        self.write_output = write_output
+        self.log = log if log is not None else (lambda msg: print(msg, flush=True))
+        self.scene = build_scene(case)
+        self.h = case.h
+        self.c0 = case.c0
+        self.grid = Grid.cover(self.scene.lo, self.scene.hi, case.domain.dim,
+                               2.0 * self.h * (1.0 + case.sph.cell_skin))
+        self.skin = self.grid.min_cell - 2.0 * self.h
+        self.prm = make_params(case, self.phys)
+        t0 = time.perf_counter()
+        self.kernels = self.backend.kernels(self.phys)
+        self.ws = self.kernels.workspace(self.scene.state, self.grid, self.prm)
+        self.setup_wall = time.perf_counter() - t0
+        self.integrator = make_integrator(case.time.integrator)
+        self.t = 0.0
+        self.step = 0
+        self.stats = RunStats()
+        self.writer = None
+        self._next_output = 0.0
+        self._output_index = 0
+        self._last_output_t = -math.inf
+
+    # ------------------------------------------------------------------------ building blocks
+    def sort(self):
+        """Sort by cell; afterwards ws.spare holds the state as it was: the last good state."""
+        self.kernels.sort(self.ws)
+
+    def time_step(self, a2: float, v2: float) -> float:
+        """dt = CFL min(sqrt(h/|a|max), h/(c0 + |v|max)), within dt_max and the cell skin."""
+        cfl = self.case.time.cfl
+        amax, vmax = math.sqrt(a2), math.sqrt(v2)
+        limits = {"force": cfl * math.sqrt(self.h / amax) if amax > 0 else math.inf,
+                  "acoustic": cfl * self.h / (self.c0 + vmax)}
+        if vmax > 0 and self.skin > 0:
+            limits["skin"] = 0.5 * self.skin / vmax
+        if self.case.time.dt_max is not None:
+            limits["dt_max"] = self.case.time.dt_max
+        which = min(limits, key=limits.get)
+        self.stats.limits[which] += 1
+        dt = limits[which]
+        remaining = self.case.time.t_end - self.t
+        if 0 < remaining < dt:
+            dt = remaining
+        return dt
+
+    def check(self, acc=None):
+        """Health check of the state after a step; returns (max |a|^2, max |v|^2)."""
+        a2, v2, bad, problem = self.kernels.stats(self.ws, acc=acc)
+        if bad >= 0:
+            self.fail(bad, problem, "end of step", acc=acc)
+        return a2, v2
+
+    def fail(self, index: int, problem: int, where: str, state=None, acc=None):
+        state = self.ws.state if state is None else state
+        host = {name: self.backend.to_host(getattr(state, name))[index] for name in ("posm", "velr", "acc", "pid", "kind")}
+        if acc is not None:
+            host["acc"] = self.backend.to_host(acc)[index]
+        pid = int(host["pid"])
+        dim = self.case.domain.dim
+        if problem == PROBLEM_OUTSIDE:
+            quantity = "position"
+            detail = f"left the domain box lo={self.grid.lo[:dim]} hi={self.grid.hi[:dim]} at {tuple(float(x) for x in host['posm'][:dim])}"
+        else:
+            quantity = "?"
+            for name, labels in QUANTITIES:
+                vals = host[name]
+                for c, label in enumerate(labels):
+                    if not np.isfinite(vals[c]) or (label == "rho" and not vals[c] > 0):
+                        quantity = label
+                        break
+                if quantity != "?":
+                    break
+            value = next((vals[c] for name, labels in QUANTITIES for c, label in enumerate(labels)
+                          if label == quantity for vals in [host[name]]), float("nan"))
+            detail = f"{quantity} became {'non-positive' if np.isfinite(value) else 'non-finite'} ({value})"
+        kind = "fluid" if int(host["kind"]) == 0 else "boundary"
+        msg = (f"unstable run stopped at step {self.step + 1} (t = {self.t:.6g} s, {where}): "
+               f"{kind} particle {pid} {detail}")
+        ckpt = None
+        if self.write_output:
+            ckpt = self.save_last_good()
+            msg += f"; the last good state (step {self.step}, t = {self.t:.6g} s) is in {ckpt}"
+        raise SimulationError(msg, step=self.step + 1, particle=pid, quantity=quantity, checkpoint=ckpt)
+
+    def save_last_good(self) -> Path:
+        """The spare buffers hold the state before the failed step (see Kernels.sort)."""
+        from .io.checkpoint import write_checkpoint
+        from .io.netcdf import write_particles
+
+        host = self.ws.spare.host_copy()
+        ckpt = self.out_dir / "checkpoint" / "last_good.h5"
+        write_checkpoint(ckpt, host, t=self.t, step=self.step, case=self.case)
+        write_particles(self.out_dir / "particles" / "particles_last_good.nc", host, self.t, self.case,
+                        self.meta())
+        return ckpt
+
+    # ------------------------------------------------------------------------------ outputs
+    def meta(self) -> dict:
+        return {"backend": self.backend.describe(), "physics": self.phys.describe(),
+                "c0": self.c0, "h": self.h, "n_fluid": self.scene.n_fluid, "n_wall": self.scene.n_wall,
+                "fluid_volume": self.scene.fluid_volume}
+
+    def host_state(self):
+        return self.ws.state.host_copy()
+
+    def _output(self, force=False):
+        if not self.write_output:
+            return
+        dt_out = self.case.output.particles.dt
+        if not force and (dt_out == 0 and self._output_index > 0 or self.t + 1e-12 < self._next_output):
+            return
+        from .io.netcdf import write_particles
+
+        path = self.out_dir / "particles" / f"particles_{self._output_index:06d}.nc"
+        write_particles(path, self.host_state(), self.t, self.case, self.meta())
+        self._output_index += 1
+        self._last_output_t = self.t
+        if dt_out > 0:
+            while self._next_output <= self.t + 1e-12:
+                self._next_output += dt_out
+
+    def _prepare_output_dir(self):
+        if not self.write_output:
+            return
+        self.out_dir.mkdir(parents=True, exist_ok=True)
+        (self.out_dir / "case.resolved.toml").write_text(resolved_toml(self.case))
+
+    # ---------------------------------------------------------------------------- the loop
+    def advance(self) -> float:
+        """One time step; returns dt."""
+        t0 = time.perf_counter()
+        dt = self.integrator.step(self)
+        self.t += dt
+        self.step += 1
+        wall = time.perf_counter() - t0
+        st = self.stats
+        if st.steps == 0:
+            st.first_step_wall = wall
+        st.steps += 1
+        st.wall += wall
+        st.dt_min = min(st.dt_min, dt)
+        st.dt_max = max(st.dt_max, dt)
+        st.dt_sum += dt
+        return dt
+
+    def run(self, progress: bool = True) -> RunStats:
+        c = self.case
+        self._prepare_output_dir()
+        self.log(f"gsph: {c.case.name}: {self.scene.n_fluid + self.scene.n_wall} particles "
+                 f"({self.scene.n_fluid} fluid, {self.scene.n_wall} boundary), dp = {c.sph.dp:g} m, "
+                 f"h = {self.h:.4g} m, c0 = {self.c0:.4g} m/s, cells {'x'.join(map(str, self.grid.ncell[:c.domain.dim]))}")
+        self.log(f"gsph: backend {self.backend.describe()}; compiled physics: {self.phys.describe()}; "
+                 f"integrator {self.integrator.name} ({self.integrator.force_passes} force pass(es) per step)")
+        self.integrator.start(self)
+        self._output(force=True)
+        last_print = time.perf_counter()
+        max_steps = c.time.max_steps
+        t_end = c.time.t_end
+        wall0 = time.perf_counter()
+        while self.t < t_end * (1 - 1e-12) and (max_steps is None or self.step < max_steps):
+            dt = self.advance()
+            self._output()
+            now = time.perf_counter()
+            if progress and c.output.progress_interval >= 0 and now - last_print >= c.output.progress_interval:
+                last_print = now
+                self.log(self.progress_line(dt))
+        self.backend.synchronize()
+        if self._last_output_t < self.t:
+            self._output(force=True)
+        self.total_wall = time.perf_counter() - wall0
+        self.log(self.summary())
+        return self.stats
+
+    def progress_line(self, dt: float) -> str:
+        st = self.stats
+        sps = st.steps_per_second()
+        n = self.ws.n
+        remaining = (self.case.time.t_end - self.t) / max(st.dt_sum / max(st.steps, 1), 1e-30)
+        if self.case.time.max_steps is not None:
+            remaining = min(remaining, self.case.time.max_steps - self.step)
+        eta = remaining / sps if sps > 0 else math.inf
+        return (f"t = {self.t:.5f} / {self.case.time.t_end:g} s  dt = {dt:.3e} s  step {self.step}  "
+                f"{sps:.1f} steps/s  {sps * n:.3e} particle-steps/s  ETA {_hms(eta)}")
+
+    def summary(self) -> str:
+        st = self.stats
+        n = self.ws.n
+        sps = st.steps_per_second()
+        mean_dt = st.dt_sum / st.steps if st.steps else 0.0
+        limits = ", ".join(f"{k} {v}" for k, v in st.limits.items() if v)
+        return (f"gsph: done: t = {self.t:.6g} s in {st.steps} steps, wall {st.wall:.2f} s "
+                f"(first step incl. compilation {st.first_step_wall:.2f} s); "
+                f"dt min/mean/max = {st.dt_min:.3e}/{mean_dt:.3e}/{st.dt_max:.3e} s (limited by {limits}); "
+                f"{sps:.2f} steps/s, {sps * n:.4e} particle-steps/s")
+
+
+def _hms(seconds: float) -> str:
+    if not math.isfinite(seconds):
+        return "--:--:--"
+    s = int(seconds)
+    return f"{s // 3600}:{s % 3600 // 60:02d}:{s % 60:02d}"
+
+
+def run_case(case: Case, backend=None, out_dir=None, write_output=True, progress=True, log=None) -> Simulation:
+    sim = Simulation(case, backend=backend, out_dir=out_dir, write_output=write_output, log=log)
+    sim.run(progress=progress)
+    return sim

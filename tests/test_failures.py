@@ -1,0 +1,59 @@
+"""A run that goes bad stops at once, names step, particle and quantity, keeps the last good state."""
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from gsph.backend import CPU
+from gsph.io.checkpoint import read_checkpoint
+from gsph.simulation import Simulation, SimulationError
+
+from helpers import tank_case
+
+
+def _sim(tmp_path):
+    case = tank_case(dim=2, dp=0.02, width=0.2, depth=0.1, height=0.2, t_end=1.0,
+                     output={"dir": str(tmp_path / "out")})
+    sim = Simulation(case, backend=CPU(), log=lambda m: None)
+    sim._prepare_output_dir()
+    sim.integrator.start(sim)
+    for _ in range(3):
+        sim.advance()
+    return sim
+
+
+def _poison(sim, array, row_of_pid, column, value):
+    arr = getattr(sim.ws.state, array)
+    row = int(np.flatnonzero(sim.ws.state.pid == row_of_pid)[0])
+    arr[row, column] = value
+
+
+@pytest.mark.parametrize("array,column,value,quantity", [
+    ("velr", 0, np.nan, "u"),
+    ("velr", 3, np.inf, "rho"),
+    ("posm", 1, 50.0, "position"),
+])
+def test_bad_state_stops_with_diagnosis(tmp_path, array, column, value, quantity):
+    sim = _sim(tmp_path)
+    step = sim.step
+    _poison(sim, array, 7, column, value)
+    before = sim.host_state().sorted_by_id()
+    with pytest.raises(SimulationError) as info:
+        sim.advance()
+    err = info.value
+    assert err.particle == 7 and err.step == step + 1
+    assert err.quantity == quantity
+    assert f"particle 7" in str(err) and f"step {step + 1}" in str(err)
+    # the last good state: the one before the failing step, finite, with the poisoned value
+    state, attrs = read_checkpoint(err.checkpoint)
+    assert attrs["step"] == step
+    order = np.argsort(state.pid)
+    for name in ("posm", "velr", "kind", "pid"):
+        np.testing.assert_array_equal(getattr(state, name)[order], getattr(before, name))
+    with xr.open_dataset(tmp_path / "out" / "particles" / "particles_last_good.nc") as ds:
+        assert ds.sizes["particle"] == before.posm.shape[0]
+        assert float(ds.elapsed_time[0]) == pytest.approx(attrs["t"])
+    # nothing non-finite was written as a regular snapshot
+    for f in (tmp_path / "out" / "particles").glob("particles_0*.nc"):
+        with xr.open_dataset(f) as ds:
+            assert np.isfinite(ds.u.values).all() and np.isfinite(ds.rho.values).all()
