@@ -73,6 +73,18 @@ class CPU:
         pass
 
 
+def per_particle_kernel(fn):
+    """The CUDA launcher's kernel: one thread per particle calls fn(i, *args)."""
+
+    # The arrays come as one tuple: numba-cuda's dispatcher takes no *args in a kernel's signature.
+    def kernel(n, args):
+        i = cuda.grid(1)
+        if i < n:
+            fn(np.uint32(i), *args)
+
+    return kernel
+
+
 class CUDA:
     """numba.cuda kernels on one GPU (or the CUDA simulator when NUMBA_ENABLE_CUDASIM=1)."""
 
@@ -95,17 +107,13 @@ class CUDA:
         return cuda.jit(device=True, fastmath=fastmath)(fn)
 
     def launcher(self, fn, fastmath=True):
-        def kernel(n, *args):
-            i = cuda.grid(1)
-            if i < n:
-                fn(np.uint32(i), *args)
-
+        kernel = per_particle_kernel(fn)
         compiled = cuda.jit(fastmath=fastmath)(kernel)
         tpb = self.threads_per_block
 
         def run(n, *args):
             if n > 0:
-                compiled[(n + tpb - 1) // tpb, tpb](np.uint32(n), *args)
+                compiled[(n + tpb - 1) // tpb, tpb](np.uint32(n), args)
 
         run.kernel = compiled
         return run

@@ -69,10 +69,14 @@ def make_force_particle(phys, jit=_plain):
         fluid_i = kind[i] == FLUID_K
         pri = pressure(rhoi, inv_rho0, B) / (rhoi * rhoi)
 
-        nx = np.int32(gridn[U0]); ny = np.int32(gridn[U1]); nz = np.int32(gridn[U2])
-        c = np.int32(cellid[i])
-        cx = np.int32(c % nx); rest = np.int32(c // nx)
-        cy = np.int32(rest % ny); cz = np.int32(rest // ny)
+        # unsigned division: no Python floor-division sign fix-ups
+        unx = np.uint32(gridn[U0]); uny = np.uint32(gridn[U1])
+        c = np.uint32(cellid[i])
+        rest = np.uint32(c // unx)
+        cx = np.int32(c - rest * unx)
+        cz_u = np.uint32(rest // uny)
+        cy = np.int32(rest - cz_u * uny); cz = np.int32(cz_u)
+        nx = np.int32(unx); ny = np.int32(uny); nz = np.int32(gridn[U2])
         x0 = np.int32(max(cx - I1, I0)); x1 = np.int32(min(cx + I1, nx - I1))
         y0 = np.int32(max(cy - I1, I0)); y1 = np.int32(min(cy + I1, ny - I1))
         if THREE_D:

@@ -76,10 +76,13 @@ class Simulation:
         self.t = 0.0
         self.step = 0
         self.stats = RunStats()
-        self.writer = None
-        self._next_output = 0.0
-        self._output_index = 0
-        self._last_output_t = -math.inf
+        # Callbacks: objects with start(sim), after_step(sim) and finish(sim), called in order
+        # (output writers, diagnostics, stop checks). The particle snapshots are the first.
+        self.callbacks = []
+        if write_output:
+            from .io.netcdf import ParticleSnapshots
+
+            self.callbacks.append(ParticleSnapshots(case.output.particles.dt))
 
     # ------------------------------------------------------------------------ building blocks
     def sort(self):
@@ -164,22 +167,6 @@ class Simulation:
     def host_state(self):
         return self.ws.state.host_copy()
 
-    def _output(self, force=False):
-        if not self.write_output:
-            return
-        dt_out = self.case.output.particles.dt
-        if not force and (dt_out == 0 and self._output_index > 0 or self.t + 1e-12 < self._next_output):
-            return
-        from .io.netcdf import write_particles
-
-        path = self.out_dir / "particles" / f"particles_{self._output_index:06d}.nc"
-        write_particles(path, self.host_state(), self.t, self.case, self.meta())
-        self._output_index += 1
-        self._last_output_t = self.t
-        if dt_out > 0:
-            while self._next_output <= self.t + 1e-12:
-                self._next_output += dt_out
-
     def _prepare_output_dir(self):
         if not self.write_output:
             return
@@ -213,21 +200,23 @@ class Simulation:
         self.log(f"gsph: backend {self.backend.describe()}; compiled physics: {self.phys.describe()}; "
                  f"integrator {self.integrator.name} ({self.integrator.force_passes} force pass(es) per step)")
         self.integrator.start(self)
-        self._output(force=True)
+        for cb in self.callbacks:
+            cb.start(self)
         last_print = time.perf_counter()
         max_steps = c.time.max_steps
         t_end = c.time.t_end
         wall0 = time.perf_counter()
         while self.t < t_end * (1 - 1e-12) and (max_steps is None or self.step < max_steps):
             dt = self.advance()
-            self._output()
+            for cb in self.callbacks:
+                cb.after_step(self)
             now = time.perf_counter()
             if progress and c.output.progress_interval >= 0 and now - last_print >= c.output.progress_interval:
                 last_print = now
                 self.log(self.progress_line(dt))
         self.backend.synchronize()
-        if self._last_output_t < self.t:
-            self._output(force=True)
+        for cb in self.callbacks:
+            cb.finish(self)
         self.total_wall = time.perf_counter() - wall0
         self.log(self.summary())
         return self.stats

@@ -21,7 +21,8 @@ DATA = {
 def load_front_data():
     out = {}
     for name, fname in DATA.items():
-        arr = np.loadtxt(SHARED / "data" / fname, delimiter=",", comments="#", skiprows=1)
+        lines = [l for l in (SHARED / "data" / fname).read_text().splitlines() if l and not l.startswith("#")]
+        arr = np.array([[float(x) for x in l.split(",")] for l in lines[1:]])  # after the header
         out[name] = arr[np.argsort(arr[:, 0])]
     return out
 

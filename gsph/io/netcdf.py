@@ -139,3 +139,34 @@ def write_particles(path, state, t: float, case, meta: dict) -> Path:
         var[:] = kind.astype(np.int8)
     os.replace(tmp, path)
     return path
+
+
+class ParticleSnapshots:
+    """Simulation callback: particles/particles_NNNNNN.nc at t = 0, every `dt` and at the end
+    (dt = 0: only the first and the last)."""
+
+    def __init__(self, dt: float):
+        self.dt = dt
+        self.index = 0
+        self.next_t = 0.0
+        self.last_t = None
+
+    def _write(self, sim):
+        path = sim.out_dir / "particles" / f"particles_{self.index:06d}.nc"
+        write_particles(path, sim.host_state(), sim.t, sim.case, sim.meta())
+        self.index += 1
+        self.last_t = sim.t
+        if self.dt > 0:
+            while self.next_t <= sim.t + 1e-12:
+                self.next_t += self.dt
+
+    def start(self, sim):
+        self._write(sim)
+
+    def after_step(self, sim):
+        if self.dt > 0 and sim.t + 1e-12 >= self.next_t:
+            self._write(sim)
+
+    def finish(self, sim):
+        if self.last_t is None or self.last_t < sim.t:
+            self._write(sim)

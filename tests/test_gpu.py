@@ -1,0 +1,32 @@
+"""On a real GPU (GSPH_TEST_GPU=1): the CUDA backend against the CPU backend, a few steps."""
+
+import numpy as np
+import pytest
+
+from gsph.backend import CPU, CUDA
+from gsph.simulation import Simulation
+
+from test_backends import TOL, _case
+
+pytestmark = pytest.mark.gpu
+
+
+def _run(case, backend):
+    sim = Simulation(case, backend=backend, write_output=False, log=lambda m: None)
+    sim.run(progress=False)
+    return sim.host_state().sorted_by_id()
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.parametrize("precision", ["double", "single"])
+def test_real_gpu_matches_cpu(dim, precision):
+    case = _case(dim, precision, "predictor_corrector")
+    cpu, gpu = _run(case, CPU()), _run(case, CUDA())
+    np.testing.assert_array_equal(cpu.pid, gpu.pid)
+    # real hardware fuses multiply-adds and, in single precision, uses approximate division
+    tol = {"double": 1e-10, "single": 2e-4}[precision]
+    for name in ("posm", "velr"):
+        a, b = getattr(cpu, name).astype(float), getattr(gpu, name).astype(float)
+        for c in range(4):
+            scale = max(np.abs(a[:, c]).max(), 1e-30)
+            assert np.abs(a[:, c] - b[:, c]).max() / scale <= tol, (name, c)

@@ -1,0 +1,36 @@
+"""Single-precision hot kernels compiled to PTX (no GPU needed) hold no float64 arithmetic and
+no signed-index wraparound (`selp.b64`). Compiled in a subprocess: the test session itself runs
+numba's CUDA simulator, which cannot emit PTX."""
+
+import json
+import os
+import subprocess
+import sys
+
+SCRIPT = r"""
+import json
+from gsph.physics.record import Physics
+from gsph.cuda.ptx import force_kernel_ptx, count_f64, count_wraparound, registers
+rows = []
+for p in (Physics(dim=3, precision="single", diffusion="molteni"),
+          Physics(dim=2, precision="single", shepard=True, kernel="cubic_spline"),
+          Physics(dim=3, precision="single", viscosity="none")):
+    ptx = force_kernel_ptx(p)
+    rows.append(dict(physics=p.describe(), f64=count_f64(ptx), selp=count_wraparound(ptx), registers=registers(ptx)))
+print(json.dumps(rows))
+"""
+
+# Allowed float64 / wraparound instructions, each with its reason: none so far.
+ALLOWED_F64 = 0
+ALLOWED_WRAPAROUND = 0
+
+
+def test_force_kernel_ptx_is_single_precision_and_unsigned():
+    env = dict(os.environ, NUMBA_ENABLE_CUDASIM="0")
+    proc = subprocess.run([sys.executable, "-c", SCRIPT], capture_output=True, text=True, env=env, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    rows = json.loads(proc.stdout.strip().splitlines()[-1])
+    for r in rows:
+        print(f"force kernel PTX: {r['physics']}: {r['registers']} registers, {r['f64']} f64, {r['selp']} selp.b64")
+        assert r["f64"] <= ALLOWED_F64, r
+        assert r["selp"] <= ALLOWED_WRAPAROUND, r
