@@ -76,8 +76,11 @@ class Simulation:
         self.t = 0.0
         self.step = 0
         self.stats = RunStats()
-        # Callbacks: objects with start(sim), after_step(sim) and finish(sim), called in order
-        # (output writers, diagnostics, stop checks). The particle snapshots are the first.
+        # The communicator of a decomposed run (gsph.decomp); None: one rank owns everything.
+        self.comm = None
+        # Callbacks: objects with start(sim), before_step(sim) (optional), after_step(sim) and
+        # finish(sim), called in order (prescribed motions, output writers, diagnostics, stop
+        # checks). The particle snapshots are the first.
         self.callbacks = []
         if write_output:
             from .io.netcdf import ParticleSnapshots
@@ -88,6 +91,25 @@ class Simulation:
     def sort(self):
         """Sort by cell; afterwards ws.spare holds the state as it was: the last good state."""
         self.kernels.sort(self.ws)
+
+    # ------------------------------------------------------------- ranks (see gsph.decomp)
+    @property
+    def is_root(self) -> bool:
+        """True on the rank that writes shared output (the only rank without MPI)."""
+        return self.comm is None or self.comm.Get_rank() == 0
+
+    def allreduce(self, value, op: str = "sum"):
+        """Reduce a number or numpy array over ranks ('sum', 'max', 'min'); identity on one rank."""
+        if self.comm is None:
+            return value
+        from mpi4py import MPI
+
+        mpi_op = {"sum": MPI.SUM, "max": MPI.MAX, "min": MPI.MIN}[op]
+        if isinstance(value, np.ndarray):
+            out = np.empty_like(value)
+            self.comm.Allreduce(value, out, op=mpi_op)
+            return out
+        return self.comm.allreduce(value, op=mpi_op)
 
     def time_step(self, a2: float, v2: float) -> float:
         """dt = CFL min(sqrt(h/|a|max), h/(c0 + |v|max)), within dt_max and the cell skin."""
@@ -207,6 +229,9 @@ class Simulation:
         t_end = c.time.t_end
         wall0 = time.perf_counter()
         while self.t < t_end * (1 - 1e-12) and (max_steps is None or self.step < max_steps):
+            for cb in self.callbacks:
+                if hasattr(cb, "before_step"):
+                    cb.before_step(self)
             dt = self.advance()
             for cb in self.callbacks:
                 cb.after_step(self)
