@@ -82,7 +82,7 @@ class Physics(_Model):
     beta: Annotated[float, Field(ge=0)] = Field(0.0, description="Artificial viscosity coefficient beta (dimensionless).")
     diffusion: Literal["none", "molteni"] = Field("none", description="Density diffusion: none or Molteni-Colagrossi delta-SPH.")
     delta: Annotated[float, Field(ge=0)] = Field(0.1, description="Density diffusion coefficient delta (dimensionless).")
-    shepard: bool = Field(False, description="Divide the continuity and momentum sums by the Shepard factor gamma_i = sum_j W_ij m_j / rho_j (fluid particles).")
+    shepard: bool = Field(False, description="Divide the continuity and momentum sums by the Shepard factor gamma_i = sum_j W_ij m_j / rho_j (fluid particles). Off by default: on the 2D dam break it moved the front by under 0.3% and slightly away from the experiments (benchmarks/RESULTS.md).")
     boundary: Literal["dynamic"] = Field("dynamic", description="Boundary model: dynamic boundary particles (wall density from the continuity equation).")
     precision: Literal["single", "double"] = Field("single", description="Floating-point precision of particle data and kernels.")
 
@@ -99,7 +99,7 @@ class Time(_Model):
     cfl: Annotated[float, Field(gt=0, le=1)] = Field(0.25, description="Factor on the time-step limits (acoustic, force, viscous).")
     integrator: Literal["predictor_corrector", "symplectic"] = Field(
         "predictor_corrector",
-        description="predictor_corrector: GPUSPH's two-pass midpoint scheme; symplectic: kick-drift-kick leapfrog, one force pass per step.")
+        description="predictor_corrector: GPUSPH's two-pass midpoint scheme; symplectic: DualSPHysics' symplectic scheme (two passes, density by a rational update).")
     dt_max: PositiveFloat | None = Field(None, description="Upper bound on the time step, s.")
     max_steps: Annotated[int, Field(gt=0)] | None = Field(None, description="Stop after this many steps even before t_end.")
 

@@ -2,8 +2,8 @@
 
 predictor_corrector (GPUSPH's scheme, two force passes a step): rates at t, a half step to
     t + dt/2, rates there, then the full step from t with the midpoint rates.
-symplectic (kick-drift-kick leapfrog, one force pass a step): half kick with the rates at t,
-    drift, rates at t + dt (kept for the next step's first kick), half kick.
+symplectic (DualSPHysics' position Verlet, two force passes a step): the same half step, then
+    the density by a rational update that keeps it positive.
 Both rebuild the cell lists at the start of each step; the cells are larger than the support by
 a skin, and the time step keeps every particle within half a skin of its cell during a step.
 """
@@ -28,31 +28,23 @@ class PredictorCorrector:
         dt = sim.time_step(a2, v2)
         k.predict(ws, dt)
         k.forces(ws, ws.posm_p, ws.velr_p, ws.acc_p)
-        k.correct(ws, dt)
+        self.correct(sim, dt)
         sim.check(acc=ws.acc_p)
         return dt
 
+    def correct(self, sim, dt):
+        sim.kernels.correct(sim.ws, dt)
 
-class Symplectic:
+
+class Symplectic(PredictorCorrector):
+    """DualSPHysics' symplectic position-Verlet scheme (two force passes a step): the same
+    half step as the predictor-corrector, then positions from the mean velocity and the
+    density by rho0 (2 - eps) / (2 + eps), which keeps it positive."""
+
     name = "symplectic"
-    force_passes = 1
 
-    def start(self, sim):
-        k, ws = sim.kernels, sim.ws
-        sim.check()
-        sim.sort()
-        k.forces(ws, ws.state.posm, ws.state.velr, ws.state.acc)
-        self.a2, self.v2 = sim.check()
-
-    def step(self, sim) -> float:
-        k, ws = sim.kernels, sim.ws
-        sim.sort()
-        dt = sim.time_step(self.a2, self.v2)
-        k.kick_drift(ws, dt)
-        k.forces(ws, ws.state.posm, ws.state.velr, ws.state.acc)
-        k.kick(ws, dt)
-        self.a2, self.v2 = sim.check()
-        return dt
+    def correct(self, sim, dt):
+        sim.kernels.correct_symplectic(sim.ws, dt)
 
 
 INTEGRATORS = {c.name: c for c in (PredictorCorrector, Symplectic)}

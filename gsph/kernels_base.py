@@ -27,15 +27,14 @@ class KernelsBase:
         # fastmath for the arithmetic passes; the cell index and the health check stay exact
         fast = self._jit(fastmath=phys.precision == "single" or b.name == "cpu")
         exact = self._jit(fastmath=False)
-        predict, correct, kick_drift, kick = make_updates(F, fast)
+        predict, correct, correct_symplectic = make_updates(F, fast)
         self.launch_forces = b.launcher(pairs.make_force_particle(phys, fast))
         self.launch_cells = b.launcher(pairs.make_cell_of(phys, exact))
         self.launch_predict = b.launcher(predict)
         self.launch_correct = b.launcher(correct)
-        self.launch_kick_drift = b.launcher(kick_drift)
-        self.launch_kick = b.launcher(kick)
+        self.launch_correct_symplectic = b.launcher(correct_symplectic)
         self.stats_fn = pairs.make_particle_stats(phys, exact)
-        self.compiled = ["forces", "cells", "predict", "correct", "kick_drift", "kick", "stats"]
+        self.compiled = ["forces", "cells", "predict", "correct", "correct_symplectic", "stats"]
 
     def workspace(self, state, grid, prm):
         """Device buffers for a run: the state, its spare (the last good state after a sort),
@@ -81,10 +80,6 @@ class KernelsBase:
         s = ws.state
         self.launch_correct(ws.n, s.posm, s.velr, ws.acc_p, s.kind, self.F(dt), ws.rho0)
 
-    def kick_drift(self, ws, dt):
+    def correct_symplectic(self, ws, dt):
         s = ws.state
-        self.launch_kick_drift(ws.n, s.posm, s.velr, s.acc, s.kind, self.F(dt), ws.rho0)
-
-    def kick(self, ws, dt):
-        s = ws.state
-        self.launch_kick(ws.n, s.posm, s.velr, s.acc, s.kind, self.F(dt), ws.rho0)
+        self.launch_correct_symplectic(ws.n, s.posm, s.velr, ws.acc_p, ws.velr_p, s.kind, self.F(dt), ws.rho0)

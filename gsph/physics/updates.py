@@ -11,7 +11,7 @@ FLUID = 0
 
 
 def make_updates(F, jit=lambda f: f):
-    HALF = F(0.5)
+    HALF = F(0.5); TWO = F(2.0)
     U0 = np.uint32(0); U1 = np.uint32(1); U2 = np.uint32(2); U3 = np.uint32(3)
     FLUID_K = np.uint8(FLUID)
 
@@ -46,29 +46,20 @@ def make_updates(F, jit=lambda f: f):
         else:
             velr[i, U3] = max(velr[i, U3] + dt * acc_p[i, U3], rho0)
 
-    def kick_drift(i, posm, velr, acc, kind, dt, rho0):
-        """Symplectic (kick-drift-kick leapfrog) first half: half kick with the rates at t,
-        then a full drift with the half-step velocity."""
-        hdt = HALF * dt
+    def correct_symplectic(i, posm, velr, acc_p, velr_p, kind, dt, rho0):
+        """DualSPHysics' symplectic corrector: as `correct`, with the density advanced by
+        rho1 = rho0 (2 - eps) / (2 + eps), eps = -(drho/dt / rho) dt at the half step."""
+        eps = -acc_p[i, U3] / velr_p[i, U3] * dt
+        rho1 = velr[i, U3] * (TWO - eps) / (TWO + eps)
         if kind[i] == FLUID_K:
-            u = velr[i, U0] + hdt * acc[i, U0]
-            v = velr[i, U1] + hdt * acc[i, U1]
-            w = velr[i, U2] + hdt * acc[i, U2]
-            velr[i, U0] = u; velr[i, U1] = v; velr[i, U2] = w
-            velr[i, U3] += hdt * acc[i, U3]
-            posm[i, U0] += dt * u; posm[i, U1] += dt * v; posm[i, U2] += dt * w
+            u0 = velr[i, U0]; v0 = velr[i, U1]; w0 = velr[i, U2]
+            u1 = u0 + dt * acc_p[i, U0]; v1 = v0 + dt * acc_p[i, U1]; w1 = w0 + dt * acc_p[i, U2]
+            posm[i, U0] += HALF * dt * (u0 + u1)
+            posm[i, U1] += HALF * dt * (v0 + v1)
+            posm[i, U2] += HALF * dt * (w0 + w1)
+            velr[i, U0] = u1; velr[i, U1] = v1; velr[i, U2] = w1
+            velr[i, U3] = rho1
         else:
-            velr[i, U3] = max(velr[i, U3] + hdt * acc[i, U3], rho0)
+            velr[i, U3] = max(rho1, rho0)
 
-    def kick(i, posm, velr, acc, kind, dt, rho0):
-        """Symplectic second half: half kick with the rates at t + dt."""
-        hdt = HALF * dt
-        if kind[i] == FLUID_K:
-            velr[i, U0] += hdt * acc[i, U0]
-            velr[i, U1] += hdt * acc[i, U1]
-            velr[i, U2] += hdt * acc[i, U2]
-            velr[i, U3] += hdt * acc[i, U3]
-        else:
-            velr[i, U3] = max(velr[i, U3] + hdt * acc[i, U3], rho0)
-
-    return jit(predict), jit(correct), jit(kick_drift), jit(kick)
+    return jit(predict), jit(correct), jit(correct_symplectic)
