@@ -32,7 +32,57 @@ def make_case(dp, precision, integrator, extra=()):
                       "time.t_end=100.0", *extra])
 
 
-def throughput(backend, dp, steps, precision, integrator, warmup=10):
+class PhaseTimer:
+    """Wraps the Kernels passes with CUDA events (or host clocks on the CPU): ms per phase."""
+
+    PHASES = ("sort", "forces", "stats", "predict", "correct", "correct_symplectic")
+
+    def __init__(self, sim):
+        self.sim = sim
+        self.cuda = sim.backend.name == "cuda"
+        self.events = {p: [] for p in self.PHASES}
+        k = sim.kernels
+        for p in self.PHASES:
+            setattr(k, p, self._wrap(p, getattr(type(k), p).__get__(k)))
+
+    def _wrap(self, name, fn):
+        def timed(*args, **kwargs):
+            if self.cuda:
+                from numba import cuda
+
+                e0, e1 = cuda.event(), cuda.event()
+                e0.record()
+                out = fn(*args, **kwargs)
+                e1.record()
+                self.events[name].append((e0, e1))
+            else:
+                t0 = time.perf_counter()
+                out = fn(*args, **kwargs)
+                self.events[name].append(time.perf_counter() - t0)
+            return out
+        return timed
+
+    def reset(self):
+        for p in self.PHASES:
+            self.events[p].clear()
+
+    def ms_per_step(self, steps):
+        from numba import cuda
+
+        out = {}
+        for p, evs in self.events.items():
+            if not evs:
+                continue
+            if self.cuda:
+                evs[-1][1].synchronize()
+                total = sum(cuda.event_elapsed_time(a, b) for a, b in evs)
+            else:
+                total = 1e3 * sum(evs)
+            out[p] = total / steps
+        return out
+
+
+def throughput(backend, dp, steps, precision, integrator, warmup=10, phases=False):
     case = make_case(dp, precision, integrator)
     t0 = time.perf_counter()
     sim = Simulation(case, backend=backend, write_output=False, log=lambda m: None)
@@ -47,10 +97,17 @@ def throughput(backend, dp, steps, precision, integrator, warmup=10):
     backend.synchronize()
     wall = time.perf_counter() - t1
     n = sim.ws.n
+    phase_ms = {}
+    if phases:
+        # a second, instrumented pass: events cost a little, so the totals above stay clean
+        timer = PhaseTimer(sim)
+        for _ in range(min(steps, 200)):
+            sim.advance()
+        phase_ms = timer.ms_per_step(min(steps, 200))
     return dict(dp=dp, particles=n, fluid=sim.scene.n_fluid, precision=precision, integrator=integrator,
                 steps=steps, wall_s=wall, ms_per_step=1e3 * wall / steps,
                 particle_steps_per_s=n * steps / wall, dt_mean=sim.stats.dt_sum / sim.stats.steps,
-                sim_time=sim.t, setup_and_compile_s=setup,
+                sim_time=sim.t, setup_and_compile_s=setup, phase_ms=phase_ms,
                 wall_per_sim_second=wall / max(sim.t - sim.stats.dt_sum * warmup / sim.stats.steps, 1e-30))
 
 
@@ -84,6 +141,7 @@ def main():
     ap.add_argument("--compare-dp", type=float, nargs="*", default=[])
     ap.add_argument("--compare-steps", type=int, default=100)
     ap.add_argument("--json", default=None)
+    ap.add_argument("--phases", action="store_true", help="also time each phase (CUDA events)")
     args = ap.parse_args()
     backend = select(args.backend)
     print(f"backend: {backend.describe()}", flush=True)
@@ -91,12 +149,14 @@ def main():
     for dp in args.dp:
         for prec in args.precision:
             for integ in args.integrator:
-                r = throughput(backend, dp, args.steps, prec, integ)
+                r = throughput(backend, dp, args.steps, prec, integ, phases=args.phases)
                 rows.append(r)
                 print(f"dp={dp:g} N={r['particles']:,} ({r['fluid']:,} fluid) {prec} {integ}: "
                       f"{r['ms_per_step']:.3f} ms/step, {r['particle_steps_per_s']:.3e} particle-steps/s, "
                       f"dt {r['dt_mean']:.2e} s, {r['wall_per_sim_second']:.1f} s wall per simulated s "
                       f"(setup+compile {r['setup_and_compile_s']:.1f} s)", flush=True)
+                if r["phase_ms"]:
+                    print("    ms/step by phase: " + ", ".join(f"{k} {v:.3f}" for k, v in r["phase_ms"].items()), flush=True)
     for dp in args.compare_dp:
         for prec in ("double", "single"):
             c = compare(backend, dp, args.compare_steps, prec)

@@ -44,6 +44,7 @@ class RunStats:
     dt_max: float = 0.0
     dt_sum: float = 0.0
     limits: dict = field(default_factory=lambda: {"force": 0, "acoustic": 0, "skin": 0, "dt_max": 0})
+    sorts: int = 0
 
     def steps_per_second(self) -> float:
         # the first step carries the compilation: leave it out when there are others
@@ -76,6 +77,11 @@ class Simulation:
         self.t = 0.0
         self.step = 0
         self.stats = RunStats()
+        # Cell lists are rebuilt only when a particle could have moved half a skin since the
+        # last sort: `drift` bounds that displacement, `step_move` the last step's.
+        self.drift = 0.0
+        self.step_move = 0.0
+        self.sorted_at = None   # (step, t) of the last sort: the state ws.spare holds
         # The communicator of a decomposed run (gsph.decomp); None: one rank owns everything.
         self.comm = None
         # Callbacks: objects with start(sim), before_step(sim) (optional), after_step(sim) and
@@ -89,8 +95,15 @@ class Simulation:
 
     # ------------------------------------------------------------------------ building blocks
     def sort(self):
-        """Sort by cell; afterwards ws.spare holds the state as it was: the last good state."""
-        self.kernels.sort(self.ws)
+        """Sort by cell when the skin requires it; afterwards ws.spare holds the state as it was
+        at that sort: the last good state, saved if a later step fails."""
+        due = (self.sorted_at is None or self.comm is not None or self.skin <= 0
+               or self.drift + 1.5 * self.step_move > 0.5 * self.skin)
+        if due:
+            self.kernels.sort(self.ws)
+            self.drift = 0.0
+            self.sorted_at = (self.step, self.t)
+            self.stats.sorts += 1
 
     # ------------------------------------------------------------- ranks (see gsph.decomp)
     @property
@@ -117,16 +130,20 @@ class Simulation:
         amax, vmax = math.sqrt(a2), math.sqrt(v2)
         limits = {"force": cfl * math.sqrt(self.h / amax) if amax > 0 else math.inf,
                   "acoustic": cfl * self.h / (self.c0 + vmax)}
-        if vmax > 0 and self.skin > 0:
-            limits["skin"] = 0.5 * self.skin / vmax
         if self.case.time.dt_max is not None:
             limits["dt_max"] = self.case.time.dt_max
+        # no particle may leave the skin of its cell before the next sort
+        vfast = vmax + amax * min(limits.values())
+        if vfast > 0 and self.skin > 0:
+            limits["skin"] = (0.5 * self.skin - self.drift) / vfast
         which = min(limits, key=limits.get)
         self.stats.limits[which] += 1
         dt = limits[which]
         remaining = self.case.time.t_end - self.t
         if 0 < remaining < dt:
             dt = remaining
+        self.step_move = dt * vfast
+        self.drift += self.step_move
         return dt
 
     def check(self, acc=None):
@@ -165,18 +182,21 @@ class Simulation:
         ckpt = None
         if self.write_output:
             ckpt = self.save_last_good()
-            msg += f"; the last good state (step {self.step}, t = {self.t:.6g} s) is in {ckpt}"
+            step, t = self.sorted_at
+            msg += f"; the last good state (step {step}, t = {t:.6g} s) is in {ckpt}"
         raise SimulationError(msg, step=self.step + 1, particle=pid, quantity=quantity, checkpoint=ckpt)
 
     def save_last_good(self) -> Path:
-        """The spare buffers hold the state before the failed step (see Kernels.sort)."""
+        """The spare buffers hold the state of the last sort (see Kernels.sort), which passed
+        the health check of the step before it."""
         from .io.checkpoint import write_checkpoint
         from .io.netcdf import write_particles
 
         host = self.ws.spare.host_copy()
+        step, t = self.sorted_at
         ckpt = self.out_dir / "checkpoint" / "last_good.h5"
-        write_checkpoint(ckpt, host, t=self.t, step=self.step, case=self.case)
-        write_particles(self.out_dir / "particles" / "particles_last_good.nc", host, self.t, self.case,
+        write_checkpoint(ckpt, host, t=t, step=step, case=self.case)
+        write_particles(self.out_dir / "particles" / "particles_last_good.nc", host, t, self.case,
                         self.meta())
         return ckpt
 
@@ -266,6 +286,7 @@ class Simulation:
         return (f"gsph: done: t = {self.t:.6g} s in {st.steps} steps, wall {st.wall:.2f} s "
                 f"(first step incl. compilation {st.first_step_wall:.2f} s); "
                 f"dt min/mean/max = {st.dt_min:.3e}/{mean_dt:.3e}/{st.dt_max:.3e} s (limited by {limits}); "
+                f"{st.sorts} cell sorts; "
                 f"{sps:.2f} steps/s, {sps * n:.4e} particle-steps/s")
 
 

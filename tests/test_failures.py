@@ -17,9 +17,11 @@ def _sim(tmp_path):
     sim = Simulation(case, backend=CPU(), log=lambda m: None)
     sim._prepare_output_dir()
     sim.integrator.start(sim)
-    for _ in range(3):
+    history = {}
+    for _ in range(6):
+        history[(sim.step, sim.t)] = sim.host_state().sorted_by_id()
         sim.advance()
-    return sim
+    return sim, history
 
 
 def _poison(sim, array, row_of_pid, column, value):
@@ -34,19 +36,21 @@ def _poison(sim, array, row_of_pid, column, value):
     ("posm", 1, 50.0, "position"),
 ])
 def test_bad_state_stops_with_diagnosis(tmp_path, array, column, value, quantity):
-    sim = _sim(tmp_path)
+    sim, history = _sim(tmp_path)
     step = sim.step
     _poison(sim, array, 7, column, value)
-    before = sim.host_state().sorted_by_id()
+    history[(sim.step, sim.t)] = sim.host_state().sorted_by_id()
     with pytest.raises(SimulationError) as info:
         sim.advance()
     err = info.value
     assert err.particle == 7 and err.step == step + 1
     assert err.quantity == quantity
     assert f"particle 7" in str(err) and f"step {step + 1}" in str(err)
-    # the last good state: the one before the failing step, finite, with the poisoned value
+    # the last good state: the state at the last cell sort before the failure (cell lists are
+    # reused while the skin allows), saved exactly
     state, attrs = read_checkpoint(err.checkpoint)
-    assert attrs["step"] == step
+    assert attrs["step"] <= step
+    before = history[(attrs["step"], attrs["t"])]
     order = np.argsort(state.pid)
     for name in ("posm", "velr", "kind", "pid"):
         np.testing.assert_array_equal(getattr(state, name)[order], getattr(before, name))

@@ -18,6 +18,13 @@ U0 = np.uint32(0)
 
 
 @cuda.jit
+def _zero(a):
+    i = cuda.grid(1)
+    if i < a.shape[0]:
+        a[i] = 0
+
+
+@cuda.jit
 def _count_cells(cellid, counts, slot):
     i = cuda.grid(1)
     if i < cellid.shape[0]:
@@ -92,8 +99,9 @@ def _scatter(cellid, slot, offset, perm):
 
 
 @cuda.jit
-def _order_cells(offset, pid, perm):
-    # Insertion sort of each cell's particles by id: cells hold tens of particles.
+def _order_cells(offset, key, perm):
+    # Insertion sort of each cell's particles by id, on the contiguous copy key[k] = pid[perm[k]]
+    # (no indirect loads): cells hold tens of particles, nearly sorted from the last step.
     c = cuda.grid(1)
     if c < offset.shape[0] - 1:
         start = offset[c]
@@ -101,11 +109,13 @@ def _order_cells(offset, pid, perm):
         k = start + U1
         while k < end:
             p = perm[k]
-            key = pid[p]
+            kk = key[k]
             m = k
-            while m > start and pid[perm[m - U1]] > key:
+            while m > start and key[m - U1] > kk:
+                key[m] = key[m - U1]
                 perm[m] = perm[m - U1]
                 m -= U1
+            key[m] = kk
             perm[m] = p
             k += U1
 
@@ -129,12 +139,24 @@ def _gather(src, perm, dst):
 STATS_THREADS = 256
 
 
+NO_PROBLEM = float(1 << 40)
+
+
+@cuda.jit
+def _reset_stats(res):
+    res[0] = 0.0
+    res[1] = 0.0
+    res[2] = NO_PROBLEM
+
+
 def _make_stats_kernel(stats, F):
     ZERO = F(0.0)
     BIG = np.int64(1) << np.int64(40)
 
     @cuda.jit
-    def stats_kernel(posm, velr, acc, kind, gridf, problem, fres, ires):
+    def stats_kernel(posm, velr, acc, kind, gridf, res):
+        # res (float64): max |a|^2, max |v|^2, min problem key (problem << 32 | index; exact in
+        # float64 below 2^53), so that one copy brings the whole answer back
         sa = cuda.shared.array(STATS_THREADS, F)
         sv = cuda.shared.array(STATS_THREADS, F)
         sb = cuda.shared.array(STATS_THREADS, np.int64)
@@ -143,7 +165,6 @@ def _make_stats_kernel(stats, F):
         a2 = ZERO; v2 = ZERO; bad = BIG
         if i < posm.shape[0]:
             a2, v2, pr = stats(np.uint32(i), posm, velr, acc, kind, gridf)
-            problem[i] = pr
             if pr != np.uint8(0):
                 # most telling problem first (lowest code), then the lowest index
                 bad = (np.int64(pr) << np.int64(32)) + np.int64(i)
@@ -157,9 +178,9 @@ def _make_stats_kernel(stats, F):
                 sb[tid] = min(sb[tid], sb[tid + s])
             s //= 2
         if tid == 0:
-            cuda.atomic.max(fres, 0, sa[0])
-            cuda.atomic.max(fres, 1, sv[0])
-            cuda.atomic.min(ires, 0, sb[0])
+            cuda.atomic.max(res, 0, np.float64(sa[0]))
+            cuda.atomic.max(res, 1, np.float64(sv[0]))
+            cuda.atomic.min(res, 2, np.float64(sb[0]))
 
     return stats_kernel
 
@@ -178,40 +199,35 @@ class CUDAKernels(KernelsBase):
         ws.slot = cuda.device_array(ws.n, np.uint32)
         ws.perm = cuda.device_array(ws.n, np.uint32)
         ws.cellid_spare = cuda.device_array(ws.n, np.uint32)
-        ws.problem = cuda.device_array(ws.n, np.uint8)
-        ws.fres = cuda.device_array(2, self.F)
-        ws.ires = cuda.device_array(1, np.int64)
-        ws.fres0 = np.zeros(2, self.F)
-        ws.ires0 = np.full(1, 1 << 40, np.int64)
+        ws.res = cuda.device_array(3, np.float64)
+        ws.res_host = cuda.pinned_array(3, np.float64)
 
     def sort(self, ws):
         s = ws.state
         n = ws.n
         self.launch_cells(n, s.posm, ws.gridf, ws.gridn, ws.cellid)
-        ws.counts[:] = 0
+        _zero[_grid(ws.grid.ncells)](ws.counts)
         _count_cells[_grid(n)](ws.cellid, ws.counts, ws.slot)
         exclusive_scan(ws.counts, ws.offset)
         _scatter[_grid(n)](ws.cellid, ws.slot, ws.offset, ws.perm)
-        _order_cells[_grid(ws.grid.ncells)](ws.offset, s.pid, ws.perm)
         d = ws.spare
+        _gather[_grid(n)](s.pid, ws.perm, d.pid)
+        _order_cells[_grid(ws.grid.ncells)](ws.offset, d.pid, ws.perm)
         for name in ("posm", "velr", "acc"):
             _gather_rows[_grid(n)](getattr(s, name), ws.perm, getattr(d, name))
         _gather[_grid(n)](s.kind, ws.perm, d.kind)
-        _gather[_grid(n)](s.pid, ws.perm, d.pid)
         _gather[_grid(n)](ws.cellid, ws.perm, ws.cellid_spare)
         ws.cellid, ws.cellid_spare = ws.cellid_spare, ws.cellid
         ws.swap()
 
     def stats(self, ws, posm=None, velr=None, acc=None):
         s = ws.state
-        ws.fres.copy_to_device(ws.fres0)
-        ws.ires.copy_to_device(ws.ires0)
+        _reset_stats[1, 1](ws.res)
         self._stats_kernel[_grid(ws.n, STATS_THREADS)](
             s.posm if posm is None else posm, s.velr if velr is None else velr,
-            s.acc if acc is None else acc, s.kind, ws.gridf, ws.problem, ws.fres, ws.ires)
-        f = ws.fres.copy_to_host()
-        key = int(ws.ires.copy_to_host()[0])
+            s.acc if acc is None else acc, s.kind, ws.gridf, ws.res)
+        ws.res.copy_to_host(ws.res_host)
+        a2, v2, key = float(ws.res_host[0]), float(ws.res_host[1]), int(ws.res_host[2])
         if key != 1 << 40:
-            k = key & 0xFFFFFFFF
-            return 0.0, 0.0, k, key >> 32
-        return float(f[0]), float(f[1]), -1, 0
+            return 0.0, 0.0, key & 0xFFFFFFFF, key >> 32
+        return a2, v2, -1, 0
