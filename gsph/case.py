@@ -49,6 +49,7 @@ class Domain(_Model):
     dim: Literal[2, 3] = Field(description="Number of space dimensions. 2D uses (x, y) with y up; 3D (x, y, z) with z up.")
     lo: Vector | None = Field(None, description="Lower corner of the computational domain, m. Default: the tank and its walls plus a margin.")
     hi: Vector | None = Field(None, description="Upper corner of the computational domain, m. Default: the tank and its walls plus a margin (2 tank heights above an open top).")
+    swl: float | None = Field(None, description="Still-water level (the reference datum of eta in the output), height on the vertical axis, m. Default: the top of the highest fluid box.")
 
 
 class Tank(_Model):
@@ -108,14 +109,27 @@ class ParticleOutput(_Model):
     dt: Annotated[float, Field(ge=0)] = Field(0.1, description="Interval of particle snapshots, s (0: only the first and the last).")
 
 
+from .case_output import (Checkpointing, FieldOutput, Gauge, GaugeOutput, MeanOutput,  # noqa: E402
+                          OvertoppingSection, Probe, ProbeOutput, RunupGauge, TransectOutput, VTKOutput,
+                          check_output)
+
+
 class Output(_Model):
     dir: str = Field("out/{case.name}", description="Output directory; '{case.name}' is replaced by the case name.")
     particles: ParticleOutput = Field(default_factory=ParticleOutput, description="Particle snapshots (CF NetCDF trajectory files).")
     progress_interval: Annotated[float, Field(ge=0)] = Field(2.0, description="Wall-clock seconds between progress lines.")
+    gauges: GaugeOutput = Field(default_factory=GaugeOutput, description="Wave gauges (gauges.nc), run-up (runup.nc), overtopping (overtopping.nc), transect (transect.nc).")
+    probes: ProbeOutput = Field(default_factory=ProbeOutput, description="Point probes (probes.nc).")
+    transect: TransectOutput = Field(default_factory=TransectOutput, description="A dense line of gauges along the flume (transect.nc).")
+    fields: FieldOutput = Field(default_factory=FieldOutput, description="Eulerian grids interpolated from the particles (fields/fields_NNNNNN.nc).")
+    mean: MeanOutput = Field(default_factory=MeanOutput, description="Wave-averaged output (mean.nc).")
+    vtk: VTKOutput = Field(default_factory=VTKOutput, description="Particles for ParaView (vtk/particles_NNNNNN.vtu and particles.pvd).")
+    flush_interval: Annotated[float, Field(ge=0)] = Field(10.0, description="Wall-clock seconds between flushes of the buffered time series to their files (0: after every sample).")
 
 
 class Run(_Model):
     backend: Literal["auto", "cpu", "cuda"] = Field("auto", description="Compute backend; 'auto' picks CUDA when a GPU is present.")
+    wall_time_limit: PositiveFloat | None = Field(None, description="Wall-clock limit of the run, s: at the first step past it the run checkpoints, flushes and exits with code 85 (checkpointed, not finished).")
 
 
 class Case(_Model):
@@ -132,6 +146,11 @@ class Case(_Model):
     physics: Physics = Field(default_factory=Physics)
     output: Output = Field(default_factory=Output)
     run: Run = Field(default_factory=Run)
+    gauges: list[Gauge] = Field(default_factory=list, description="Wave gauges: free-surface elevation on a vertical line (gauges.nc).")
+    probes: list[Probe] = Field(default_factory=list, description="Point probes of pressure, velocity and density (probes.nc).")
+    runup_gauges: list[RunupGauge] = Field(default_factory=list, description="Run-up lines along a beach (runup.nc).")
+    overtopping_sections: list[OvertoppingSection] = Field(default_factory=list, description="Vertical sections through which the overtopping discharge is measured (overtopping.nc).")
+    checkpoint: Checkpointing = Field(default_factory=Checkpointing, description="Restart checkpoints (checkpoint/).")
 
     @model_validator(mode="after")
     def _check_geometry(self) -> "Case":
@@ -189,6 +208,13 @@ class Case(_Model):
             raise ValueError("; ".join(problems))
         return self
 
+    @model_validator(mode="after")
+    def _check_output(self) -> "Case":
+        problems = check_output(self)
+        if problems:
+            raise ValueError("; ".join(problems))
+        return self
+
     # Derived values in one place --------------------------------------------------------------
     @property
     def vertical(self) -> int:
@@ -230,6 +256,26 @@ class Case(_Model):
             return float(self.physics.c0)
         g = math.sqrt(sum(x * x for x in self.gravity))
         return 10.0 * max(math.sqrt(2.0 * g * self.fluid_height), self.physics.u_max)
+
+    @property
+    def swl(self) -> float:
+        if self.domain.swl is not None:
+            return float(self.domain.swl)
+        return max(f.hi[self.vertical] for f in self.fluid)
+
+    @property
+    def bounds(self) -> tuple[list[float], list[float]]:
+        """The box gauges and probes must lie in: domain lo/hi, else the tank, else the fluid."""
+        d = self.domain.dim
+        lo = [min(f.lo[a] for f in self.fluid) for a in range(d)]
+        hi = [max(f.hi[a] for f in self.fluid) for a in range(d)]
+        if self.tank is not None:
+            lo, hi = list(self.tank.lo), list(self.tank.hi)
+        if self.domain.lo is not None:
+            lo = list(self.domain.lo)
+        if self.domain.hi is not None:
+            hi = list(self.domain.hi)
+        return lo, hi
 
     @property
     def output_dir(self) -> Path:

@@ -85,7 +85,12 @@ class Simulation:
         if write_output:
             from .io.netcdf import ParticleSnapshots
 
+            from .io.outputs import output_callbacks
+
             self.callbacks.append(ParticleSnapshots(case.output.particles.dt))
+            self.callbacks.extend(output_callbacks(case))
+        self.restart_states = None  # the callbacks' states of a checkpoint (see restore)
+        self.stop_reason = None     # None: finished; else the signal or limit that stopped the run
 
     # ------------------------------------------------------------------------ building blocks
     def sort(self):
@@ -195,6 +200,24 @@ class Simulation:
         self.out_dir.mkdir(parents=True, exist_ok=True)
         (self.out_dir / "case.resolved.toml").write_text(resolved_toml(self.case))
 
+    def restore(self, path) -> None:
+        """Continue from a checkpoint (gsph.io.checkpoint): state, step, t, integrator state and
+        the output callbacks' state (their files are trimmed back to t when the run starts)."""
+        import json
+
+        from .io.checkpoint import read_checkpoint
+
+        state, attrs = read_checkpoint(path)
+        F = self.phys.float_type
+        for name in ("posm", "velr", "acc"):
+            setattr(state, name, np.ascontiguousarray(getattr(state, name), F))
+        self.ws = self.kernels.workspace(state, self.grid, self.prm)
+        self.t, self.step = float(attrs["t"]), int(attrs["step"])
+        for k, v in json.loads(attrs.get("integrator", "{}")).items():
+            setattr(self.integrator, k, v)
+        self.restart_states = json.loads(attrs.get("callbacks", "{}"))
+        self.log(f"gsph: restart from {path} at step {self.step}, t = {self.t:.6g} s")
+
     # ---------------------------------------------------------------------------- the loop
     def advance(self) -> float:
         """One time step; returns dt."""
@@ -213,7 +236,12 @@ class Simulation:
         st.dt_sum += dt
         return dt
 
-    def run(self, progress: bool = True) -> RunStats:
+    def run(self, progress: bool = True, signals: bool = False) -> RunStats:
+        """The time loop. signals=True: SIGINT/SIGTERM/SIGUSR1 stop it cleanly after the current
+        step with a checkpoint (gsph.io.control); `stop_reason` then names the cause."""
+        from .io.control import RunControl
+        from .io.outputs import needs_cells
+
         c = self.case
         self._prepare_output_dir()
         self.log(f"gsph: {c.case.name}: {self.scene.n_fluid + self.scene.n_wall} particles "
@@ -221,29 +249,49 @@ class Simulation:
                  f"h = {self.h:.4g} m, c0 = {self.c0:.4g} m/s, cells {'x'.join(map(str, self.grid.ncell[:c.domain.dim]))}")
         self.log(f"gsph: backend {self.backend.describe()}; compiled physics: {self.phys.describe()}; "
                  f"integrator {self.integrator.name} ({self.integrator.force_passes} force pass(es) per step)")
-        self.integrator.start(self)
-        for cb in self.callbacks:
-            cb.start(self)
-        last_print = time.perf_counter()
-        max_steps = c.time.max_steps
-        t_end = c.time.t_end
-        wall0 = time.perf_counter()
-        while self.t < t_end * (1 - 1e-12) and (max_steps is None or self.step < max_steps):
+        ctl = self.control = RunControl(self, signals=signals, progress=progress)
+        ctl.begin()
+        try:
+            if self.restart_states is None:
+                self.integrator.start(self)
+            if needs_cells(self.callbacks):
+                self.sort()  # the samplers read the cell lists
             for cb in self.callbacks:
-                if hasattr(cb, "before_step"):
-                    cb.before_step(self)
-            dt = self.advance()
-            for cb in self.callbacks:
-                cb.after_step(self)
-            now = time.perf_counter()
-            if progress and c.output.progress_interval >= 0 and now - last_print >= c.output.progress_interval:
-                last_print = now
-                self.log(self.progress_line(dt))
-        self.backend.synchronize()
-        for cb in self.callbacks:
-            cb.finish(self)
+                states = self.restart_states
+                if states is not None and hasattr(cb, "restore") and getattr(cb, "name", None) in states:
+                    cb.restore(self, states[cb.name])
+                else:
+                    cb.start(self)
+            max_steps = c.time.max_steps
+            t_end = c.time.t_end
+            wall0 = time.perf_counter()
+            while self.t < t_end * (1 - 1e-12) and (max_steps is None or self.step < max_steps):
+                for cb in self.callbacks:
+                    if hasattr(cb, "before_step"):
+                        cb.before_step(self)
+                dt = self.advance()
+                t_out = time.perf_counter()
+                for cb in self.callbacks:
+                    cb.after_step(self)
+                ctl.timers["output"] += time.perf_counter() - t_out
+                ctl.report_progress(dt)
+                self.stop_reason = ctl.after_step()
+                if self.stop_reason is not None:
+                    break
+            self.backend.synchronize()
+            if self.stop_reason is None:
+                for cb in self.callbacks:
+                    cb.finish(self)
+                if c.checkpoint.at_end and self.write_output:
+                    ctl.checkpoint("end of run")
+        finally:
+            ctl.end()
         self.total_wall = time.perf_counter() - wall0
+        if self.stop_reason is not None:
+            self.log(f"gsph: stopped by {self.stop_reason} at step {self.step}, t = {self.t:.6g} s "
+                     f"(checkpointed, not finished)")
         self.log(self.summary())
+        self.log(ctl.timing_summary())
         return self.stats
 
     def progress_line(self, dt: float) -> str:

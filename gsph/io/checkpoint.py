@@ -41,3 +41,63 @@ def read_checkpoint(path):
         state = ParticleState(**{name: f[name][...] for name in ARRAYS})
         attrs = dict(f.attrs)
     return state, attrs
+
+
+# ------------------------------------------------------------------ restart checkpoints
+# checkpoint/ckpt_SSSSSSSSS.rRRRR.h5   one file per rank: its particles, t, step, the integrator
+#                                      state and the output callbacks' state (JSON attributes)
+# checkpoint/ckpt_SSSSSSSSS.json       the manifest (written by rank 0 after every rank's file)
+# checkpoint/latest.json               a copy of the newest manifest (what --restart auto reads)
+MANIFEST_VERSION = 1
+
+
+def checkpoint_paths(out_dir, step: int, rank: int):
+    d = Path(out_dir) / "checkpoint"
+    return d / f"ckpt_{step:09d}.r{rank:04d}.h5", d / f"ckpt_{step:09d}.json"
+
+
+def write_manifest(out_dir, step: int, t: float, nranks: int, keep: int) -> Path:
+    import json
+
+    d = Path(out_dir) / "checkpoint"
+    _, manifest = checkpoint_paths(out_dir, step, 0)
+    text = json.dumps({"version": MANIFEST_VERSION, "step": int(step), "t": float(t), "ranks": int(nranks),
+                       "files": [checkpoint_paths(out_dir, step, r)[0].name for r in range(nranks)]}, indent=1)
+    for path in (manifest, d / "latest.json"):
+        tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+        tmp.write_text(text + "\n")
+        os.replace(tmp, path)
+    # keep the newest `keep` checkpoints
+    old = sorted(d.glob("ckpt_*.json"))[:-keep] if keep > 0 else []
+    for m in old:
+        stem = m.stem
+        for f in d.glob(f"{stem}.r*.h5"):
+            f.unlink(missing_ok=True)
+        m.unlink(missing_ok=True)
+    return manifest
+
+
+def resolve_restart(spec: str, out_dir, rank: int = 0):
+    """--restart auto|PATH -> (h5 path of this rank, manifest dict) or None (auto, nothing there).
+    PATH: a manifest (.json), a checkpoint directory, or one rank's .h5 file."""
+    import json
+
+    out_dir = Path(out_dir)
+    if spec == "auto":
+        latest = out_dir / "checkpoint" / "latest.json"
+        if not latest.exists():
+            return None
+        path = latest
+    else:
+        path = Path(spec)
+        if path.is_dir():
+            path = path / "latest.json" if (path / "latest.json").exists() else path / "checkpoint" / "latest.json"
+        if not path.exists():
+            raise FileNotFoundError(f"--restart {spec}: no such checkpoint ({path})")
+    if path.suffix == ".h5":
+        return path, {"ranks": 1}
+    manifest = json.loads(path.read_text())
+    files = manifest["files"]
+    if rank >= len(files):
+        raise ValueError(f"--restart {spec}: the checkpoint has {len(files)} rank files, this is rank {rank}")
+    return path.parent / files[rank], manifest

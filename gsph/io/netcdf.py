@@ -104,13 +104,13 @@ def write_particles(path, state, t: float, case, meta: dict) -> Path:
         pv = ds.createVariable("particle", "i8", ("particle",))
         pv.setncatts({"long_name": "particle id", "cf_role": "trajectory_id"})
         pv[:] = np.asarray(state.pid)[order]
-        coords = "time particle"
+        coords = "time elapsed_time particle"
         vertical = AXES[d - 1]
         for a in range(d):
             name = AXES[a]
             var = ds.createVariable(name, "f4", ("time", "particle"), zlib=True, complevel=1, shuffle=True)
             attrs = {"long_name": f"particle position {name}" + (" (up)" if name == vertical else ""),
-                     "units": "m"}
+                     "units": "m", "coordinates": coords}
             if name == vertical:
                 attrs["positive"] = "up"
             var.setncatts(attrs)
@@ -160,8 +160,16 @@ class ParticleSnapshots:
             while self.next_t <= sim.t + 1e-12:
                 self.next_t += self.dt
 
+    name = "particles"
+
     def start(self, sim):
         self._write(sim)
+
+    def state(self) -> dict:
+        return {"index": self.index, "next_t": self.next_t, "last_t": self.last_t}
+
+    def restore(self, sim, state):
+        self.index, self.next_t, self.last_t = int(state["index"]), float(state["next_t"]), state["last_t"]
 
     def after_step(self, sim):
         if self.dt > 0 and sim.t + 1e-12 >= self.next_t:
