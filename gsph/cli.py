@@ -1,7 +1,8 @@
 """`gsph CASE.toml` (= `gsph run CASE.toml`), `gsph validate`, `gsph schema`, `gsph info`.
 
 Exit codes: 0 done, 2 bad input (nothing compiled or written), 3 the run became unstable (the
-last good state was saved), 130 interrupted.
+last good state was saved), 85 checkpointed but not finished (SIGTERM, SIGUSR1 or the wall-time
+limit: requeue and run again with --restart auto), 130 interrupted (SIGINT; checkpointed).
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ import sys
 
 from .case import CaseError, json_schema, load_case, reference_markdown, resolved_toml
 
-COMMANDS = ("run", "validate", "schema", "info")
+COMMANDS = ("run", "validate", "schema", "info", "plot")
 
 
 def _case_args(p):
@@ -31,11 +32,18 @@ def parser() -> argparse.ArgumentParser:
     run.add_argument("--device", type=int, default=0, help="GPU index for the cuda backend")
     run.add_argument("--out", default=None, help="output directory (overrides output.dir)")
     run.add_argument("--quiet", action="store_true", help="no progress lines")
+    run.add_argument("--restart", default=None, metavar="auto|PATH",
+                     help="continue from a checkpoint: 'auto' (the newest in the output directory, if any) or a path")
+    run.add_argument("--wall-time-limit", type=float, default=None, metavar="SECONDS",
+                     help="override run.wall_time_limit: checkpoint and exit 85 past this wall time")
     val = sub.add_parser("validate", help="check a case file and print it with every default filled in")
     _case_args(val)
     sch = sub.add_parser("schema", help="print the case JSON Schema (or the Markdown reference)")
     sch.add_argument("--markdown", action="store_true", help="the key reference as Markdown")
     sub.add_parser("info", help="versions and the backends this machine offers")
+    from .analysis.plot import add_parser as _plot_parser
+
+    _plot_parser(sub)
     return ap
 
 
@@ -52,12 +60,18 @@ def main(argv=None) -> int:
         return 0
     if args.command == "info":
         return _info()
+    if args.command == "plot":
+        from .analysis.plot import main as plot_main
+
+        return plot_main(args)
     try:
         overrides = list(args.overrides)
         if args.command == "run" and args.backend is not None:
             overrides.append(f"run.backend={args.backend}")
         if args.command == "run" and args.out is not None:
             overrides.append(f"output.dir={json.dumps(args.out)}")
+        if args.command == "run" and args.wall_time_limit is not None:
+            overrides.append(f"run.wall_time_limit={float(args.wall_time_limit)!r}")
         case = load_case(args.case, overrides)
     except CaseError as err:
         for m in err.messages:
@@ -79,9 +93,20 @@ def _run(case, args) -> int:
     except Exception as exc:  # no GPU, no driver: say so before anything is written
         print(f"gsph: error: run.backend = {case.run.backend!r}: {exc}", file=sys.stderr)
         return 2
+    from .io.checkpoint import resolve_restart
+    from .io.control import exit_code
+
     try:
         sim = Simulation(case, backend=be)
-        sim.run(progress=not args.quiet)
+        if args.restart is not None:
+            try:
+                found = resolve_restart(args.restart, sim.out_dir, 0 if sim.comm is None else sim.comm.Get_rank())
+            except (OSError, ValueError) as exc:
+                print(f"gsph: error: {exc}", file=sys.stderr)
+                return 2
+            if found is not None:
+                sim.restore(found[0])
+        sim.run(progress=not args.quiet, signals=True)
     except SimulationError as err:
         print(f"gsph: error: {err}", file=sys.stderr)
         return 3
@@ -89,7 +114,7 @@ def _run(case, args) -> int:
         print("gsph: interrupted", file=sys.stderr)
         return 130
     print(f"gsph: output in {sim.out_dir}")
-    return 0
+    return exit_code(sim.stop_reason)
 
 
 def _info() -> int:
