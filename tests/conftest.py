@@ -7,6 +7,10 @@ import os
 import sys
 from pathlib import Path
 
+# numba's OpenMP threads spin between the many tiny parallel launches of the test cases; on a
+# loaded 2-core machine that costs milliseconds per launch (passive: tens of microseconds).
+os.environ.setdefault("OMP_WAIT_POLICY", "passive")
+
 if os.environ.get("GSPH_TEST_GPU") != "1":
     os.environ["NUMBA_ENABLE_CUDASIM"] = "1"
 
