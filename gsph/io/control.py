@@ -176,6 +176,7 @@ class RunControl:
     def checkpoint(self, why: str = ""):
         """Flush every output, then write this rank's state and (rank 0) the manifest."""
         from .checkpoint import checkpoint_paths, write_checkpoint, write_manifest
+        from .series import SeriesCallback
 
         sim = self.sim
         if not sim.write_output:
@@ -183,7 +184,10 @@ class RunControl:
         t0 = time.perf_counter()
         for cb in sim.callbacks:
             if hasattr(cb, "flush"):
-                cb.flush(sim)
+                if isinstance(cb, SeriesCallback):
+                    cb.flush(sim, patience=30.0)
+                else:
+                    cb.flush(sim)
         rank = 0 if sim.comm is None else sim.comm.Get_rank()
         nranks = 1 if sim.comm is None else sim.comm.Get_size()
         path, manifest = checkpoint_paths(sim.out_dir, sim.step, rank)

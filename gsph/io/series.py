@@ -181,13 +181,16 @@ class SeriesCallback:
         if self.schedule.due(sim.t):
             self._take(sim)
 
-    def flush(self, sim):
+    def flush(self, sim, patience: float = 0.5):
         self.last_flush = time.perf_counter()
         if sim.is_root and self.file is not None:
-            self.file.flush()
+            if not self.file.flush(patience) and not getattr(self, "_warned", False):
+                self._warned = True
+                sim.log(f"gsph: warning: {self.file.path} is locked by a reader; its records stay "
+                        f"buffered until it can be opened (HDF5_USE_FILE_LOCKING=FALSE for the reader avoids this)")
 
     def finish(self, sim):
-        self.flush(sim)
+        self.flush(sim, patience=30.0)
 
 
 def _base(case, x, y):
@@ -288,13 +291,19 @@ class Gauges(SeriesCallback):
             with open(self.csv_path, "a", newline="") as fh:
                 csv.writer(fh).writerows(rows)
 
-    def flush(self, sim):
-        if self.csv and sim.is_root and self.file is not None and self.file.pending:
-            with open(self.csv_path, "a", newline="") as fh:
-                w = csv.writer(fh)
-                for t, eta in zip(self.file.buffer_t, self.file.buffer["eta"]):
-                    w.writerow([repr(float(t))] + [f"{float(e):.7g}" for e in eta])
-        super().flush(sim)
+    def flush(self, sim, patience: float = 0.5):
+        if self.csv and sim.is_root and self.file is not None:
+            pending = self.file.buffer_t[getattr(self, "csv_done", 0):]
+            etas = self.file.buffer["eta"][getattr(self, "csv_done", 0):]
+            if pending:
+                with open(self.csv_path, "a", newline="") as fh:
+                    w = csv.writer(fh)
+                    for t, eta in zip(pending, etas):
+                        w.writerow([repr(float(t))] + [f"{float(e):.7g}" for e in eta])
+            self.csv_done = self.file.pending
+        super().flush(sim, patience)
+        if self.file is not None and self.file.pending == 0:
+            self.csv_done = 0
 
 
 class Probes(SeriesCallback):

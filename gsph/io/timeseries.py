@@ -17,6 +17,7 @@ Coordinates carry no _FillValue (a NaN fill on a coordinate is a CF error).
 from __future__ import annotations
 
 import os
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -113,13 +114,24 @@ class SeriesFile:
     def pending(self) -> int:
         return len(self.buffer_t)
 
-    def flush(self):
-        """Open, append the buffered records, close."""
+    def flush(self, patience: float = 0.5) -> bool:
+        """Open, append the buffered records, close. A file that cannot be opened (a reader
+        holds the HDF5 lock) is retried for `patience` seconds; after that the records stay
+        buffered for the next flush and False is returned."""
         if not self.buffer_t:
-            return
+            return True
         import netCDF4
 
-        with netCDF4.Dataset(self.path, "a") as ds:
+        t0 = time.perf_counter()
+        while True:
+            try:
+                ds = netCDF4.Dataset(self.path, "a")
+                break
+            except OSError:
+                if time.perf_counter() - t0 >= patience:
+                    return False
+                time.sleep(0.05)
+        with ds:
             n0 = ds.dimensions["time"].size
             n1 = n0 + len(self.buffer_t)
             t = np.asarray(self.buffer_t)
@@ -130,6 +142,7 @@ class SeriesFile:
         self.records = n1
         self.buffer_t = []
         self.buffer = {k: [] for k in self.variables}
+        return True
 
     def trim(self, t_max: float):
         """Keep the records with time <= t_max (copy, then rename); the file is rewritten with
@@ -147,7 +160,7 @@ class SeriesFile:
         self.create()
         self.buffer_t = list(times)
         self.buffer = {k: list(data[k]) if k in data else [] for k in self.variables}
-        self.flush()
+        self.flush(patience=30.0)
         self.records = keep
 
 
