@@ -149,8 +149,8 @@ def significant_height(eta, spin_up=None, dim: str = "time"):
 
 
 def runup_r2(runup, spin_up=None, dim: str = "time"):
-    """R2%: the 98th percentile of the individual run-up maxima (one per swash event, between
-    successive up-crossings of the mean run-up level)."""
+    """R2%: the 98th percentile of the individual run-up maxima (one per swash event: from an
+    up-crossing of the mean run-up level to the next down-crossing)."""
     r = _window(_as_da(runup, dim), spin_up, dim)
     if r.ndim == 2:
         other = next(d for d in r.dims if d != dim)
@@ -161,7 +161,12 @@ def runup_r2(runup, spin_up=None, dim: str = "time"):
         return xr.DataArray(np.nan)
     m = y.mean()
     up = np.nonzero((y[:-1] < m) & (y[1:] >= m))[0]
-    maxima = [y[a:b + 1].max() for a, b in zip(up[:-1], up[1:])]
+    down = np.nonzero((y[:-1] >= m) & (y[1:] < m))[0]
+    maxima = []
+    for a in up:  # one swash event: from an up-crossing of the mean to the next down-crossing
+        after = down[down > a]
+        if len(after):
+            maxima.append(y[a:after[0] + 2].max())
     if not maxima:
         maxima = [y.max()]
     out = xr.DataArray(float(np.quantile(maxima, 0.98)))
