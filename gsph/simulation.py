@@ -225,6 +225,7 @@ class Simulation:
         dt = self.integrator.step(self)
         self.t += dt
         self.step += 1
+        self.dt = dt
         wall = time.perf_counter() - t0
         st = self.stats
         if st.steps == 0:

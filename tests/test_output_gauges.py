@@ -138,3 +138,30 @@ def test_3d_needs_y():
         case_from_dict(data)
     assert "gauges.0.y: required in a 3D case" in str(err.value)
     assert "probes.0.z: required in a 3D case" in str(err.value)
+
+
+PTX_SCRIPT = r"""
+import json
+from gsph.physics.record import Physics
+from gsph.io.sampling import point_sums_ptx
+from gsph.cuda.ptx import count_f64, count_wraparound
+rows = []
+for p in (Physics(dim=3, precision="single"), Physics(dim=2, precision="single", kernel="cubic_spline")):
+    ptx = point_sums_ptx(p, full=True)
+    rows.append(dict(f64=count_f64(ptx), selp=count_wraparound(ptx)))
+print(json.dumps(rows))
+"""
+
+
+def test_point_kernel_ptx_is_single_precision(root):
+    import json
+    import os
+    import subprocess
+    import sys
+
+    env = dict(os.environ, NUMBA_ENABLE_CUDASIM="0", PYTHONPATH=str(root))
+    proc = subprocess.run([sys.executable, "-c", PTX_SCRIPT], capture_output=True, text=True, env=env,
+                          timeout=600, cwd=root)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    for row in json.loads(proc.stdout.strip().splitlines()[-1]):
+        assert row == {"f64": 0, "selp": 0}, row

@@ -48,9 +48,10 @@ def make_point_sums(phys, full: bool, jit=_plain):
     pressure = make_tait(F, phys.gamma, jit)
 
     def cell_coordinate(f, n):
+        # F(n): a float32 compared with an int32 would be promoted to float64
         if not f >= ZERO:
             return I0
-        if f >= n:
+        if f >= F(n):
             return np.int32(n - I1)
         return np.int32(f)
 
@@ -196,3 +197,20 @@ def surface_crossing(phi: np.ndarray, z: np.ndarray, threshold: float):
     zs = float(z[k - 1] + frac * (z[k] - z[k - 1]))
     quality = QUALITY_SEVERAL if above[k:].any() else QUALITY_OK
     return zs, quality, bottom
+
+
+def point_sums_ptx(phys, full: bool = True, cc=(9, 0)) -> str:
+    """PTX of the per-point kernel (compile only, no GPU; see gsph.cuda.ptx)."""
+    from numba import cuda, types
+
+    from ..backend import per_particle_kernel
+    from ..cuda.ptx import _compile_only_device
+
+    _compile_only_device(cc)
+    fn = make_point_sums(phys, full, lambda f: cuda.jit(device=True, fastmath=False)(f))
+    Fs = types.float32 if phys.float_type is np.float32 else types.float64
+    f2 = Fs[:, ::1]
+    u1 = types.uint32[::1]
+    sig = (types.uint32, types.Tuple((f2, f2, f2, types.uint8[::1], u1, u1, Fs[::1], Fs[::1], Fs[::1], f2)))
+    ptx, _ = cuda.compile_ptx(per_particle_kernel(fn), sig, cc=cc, fastmath=False)
+    return ptx
