@@ -14,17 +14,23 @@ from gsph.simulation import Simulation
 from output_cases import output_case, output_case_dict
 
 
-def test_still_water_level_within_quarter_dp(tmp_path):
-    dp = 0.02
-    case = output_case(tmp_path / "still", dp=dp, depth=0.2, t_end=0.1, every_output=False,
-                       gauges=[{"name": f"G{k}", "x": x} for k, x in enumerate((0.05, 0.2, 0.33))],
-                       output={"gauges": {"dt": 0.01}},
-                       physics={"precision": "double", "diffusion": "molteni"})
+@pytest.mark.parametrize("dim", [2, 3])
+def test_still_water_level_within_quarter_dp(tmp_path, dim):
+    if dim == 2:
+        dp, depth = 0.02, 0.2
+        case = output_case(tmp_path / "still", dp=dp, depth=depth, t_end=0.1, every_output=False,
+                           gauges=[{"name": f"G{k}", "x": x} for k, x in enumerate((0.05, 0.2, 0.33))],
+                           output={"gauges": {"dt": 0.01}})
+    else:  # threshold 0.5 in 3D
+        dp, depth = 0.025, 0.1
+        case = output_case(tmp_path / "still", dim=3, dp=dp, width=0.15, depth=depth, height=0.15, t_end=0.05,
+                           every_output=False, output={"gauges": {"dt": 0.005}},
+                           gauges=[{"name": "G1", "x": 0.075, "y": 0.075}, {"name": "G2", "x": 0.03, "y": 0.1}])
     sim = Simulation(case, backend=CPU(), log=lambda m: None)
     sim.run(progress=False)
     g = xr.open_dataset(tmp_path / "still" / "gauges.nc")
     assert g.sizes["time"] == 11
-    assert float(g.swl) == pytest.approx(0.2)
+    assert float(g.swl) == pytest.approx(depth)
     err = np.abs(g.eta.values)
     assert err.max() < dp / 4, err.max()
     assert (g.eta_quality.values == 0).all()
