@@ -15,7 +15,7 @@ import types
 from pathlib import Path
 from typing import Annotated, Any, Literal, Union, get_args, get_origin
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, ValidationInfo, field_validator, model_validator
 
 SCHEMA_VERSION = 1
 
@@ -118,6 +118,121 @@ class Run(_Model):
     backend: Literal["auto", "cpu", "cuda"] = Field("auto", description="Compute backend; 'auto' picks CUDA when a GPU is present.")
 
 
+SHAPES = ("box", "rect", "disk", "cylinder", "cone", "sphere", "torus", "plane", "topography", "stl")
+SURFACE_SHAPES = ("rect", "disk", "plane", "topography")
+SHAPES_3D_ONLY = ("disk", "cylinder", "cone", "torus", "stl")
+# the parameters each shape needs (any of the alternatives) and may take
+SHAPE_PARAMS = {
+    "box": ([("center", "size"), ("lo", "hi")], ()),
+    "sphere": ([("center", "radius")], ()),
+    "cylinder": ([("center", "radius", "height")], ()),
+    "cone": ([("center", "radius", "radius_top", "height")], ()),
+    "torus": ([("center", "radius", "minor_radius")], ()),
+    "disk": ([("center", "radius")], ()),
+    "rect": ([("center", "size")], ()),
+    "plane": ([("point", "normal")], ("lo", "hi")),
+    "topography": ([("file",)], ("format", "offset")),
+    "stl": ([("file",)], ("center", "scale", "inside_test")),
+}
+GEOMETRY_PARAMS = ("center", "size", "lo", "hi", "radius", "radius_top", "minor_radius", "height",
+                   "point", "normal", "file", "format", "offset", "scale", "inside_test")
+
+
+class Rotation(_Model):
+    angle_deg: float = Field(0.0, description="Rotation angle, degrees (2D: counter-clockwise in the plane; 3D: about `axis`).")
+    axis: Vector | None = Field(None, description="3D: the rotation axis (any length); default the vertical axis z.")
+    euler_deg: Vector | None = Field(None, description="3D alternative to angle_deg/axis: rotations about x, y and z (degrees), applied in that order about the fixed axes (R = Rz Ry Rx).")
+
+
+MOTION_TYPES = ("constant_velocity", "uniform_acceleration", "piston_regular", "flap_regular",
+                "piston_solitary", "timeseries")
+
+
+class Motion(_Model):
+    """A prescribed rigid motion: a translation d(t) and a rotation by theta(t) about a fixed
+    axis through `hinge`. Named laws only (no expressions)."""
+
+    type: Literal["constant_velocity", "uniform_acceleration", "piston_regular", "flap_regular",
+                  "piston_solitary", "timeseries"] = Field(
+        description="constant_velocity: `velocity` from t_start to t_stop; uniform_acceleration: from rest along `direction` with `acceleration` from t_start until it has moved `distance` (or until t_stop); piston_regular: x = S/2 r(t) sin(omega (t - t_start)) along `direction`, r a ramp; flap_regular: angle = theta0 r(t) sin(omega (t - t_start)) about `hinge`, theta0 = atan(S / (2 (depth - hinge height))); piston_solitary: Goring (1979) piston motion for a solitary wave of `amplitude` in water `depth`; timeseries: positions and angle read from a CSV file.")
+    t_start: Annotated[float, Field(ge=0)] = Field(0.0, description="Time the motion starts, s (the body rests at its initial position before).")
+    t_stop: PositiveFloat | None = Field(None, description="Time the motion stops, s (the body then stays where it is).")
+    velocity: Vector | None = Field(None, description="constant_velocity: the velocity, m/s.")
+    direction: Vector | None = Field(None, description="uniform_acceleration, piston_*: direction of the translation (any length); default: x for pistons, up for uniform_acceleration.")
+    acceleration: PositiveFloat | None = Field(None, description="uniform_acceleration: the acceleration, m/s^2.")
+    distance: PositiveFloat | None = Field(None, description="uniform_acceleration: the body stops after moving this far, m.")
+    stroke: PositiveFloat | None = Field(None, description="piston_regular: peak-to-peak paddle excursion S, m; flap_regular: S at the still-water surface, m. Instead of it: wave_height (and depth), through the Biesel transfer function.")
+    wave_height: PositiveFloat | None = Field(None, description="piston_regular, flap_regular: target wave height H, m (stroke from linear wavemaker theory, needs depth).")
+    period: PositiveFloat | None = Field(None, description="piston_regular, flap_regular: wave period, s.")
+    ramp: Annotated[float, Field(ge=0)] | None = Field(None, description="piston_regular, flap_regular: duration of the smooth (half-cosine) ramp-up of the amplitude, s; default two periods.")
+    depth: PositiveFloat | None = Field(None, description="Still-water depth at the paddle, m (flap_regular, piston_solitary; piston_regular with wave_height).")
+    amplitude: PositiveFloat | None = Field(None, description="piston_solitary: solitary wave height A above still water, m.")
+    hinge: Vector | None = Field(None, description="flap_regular, timeseries: the point the body rotates about, m (flap: on the bed, at the paddle's foot).")
+    axis: Vector | None = Field(None, description="3D: axis of rotation for flap_regular and timeseries (default y); 2D rotates in the plane.")
+    file: str | None = Field(None, description="timeseries: CSV file with a header naming its columns: t and any of x, y, z (displacement from the initial position, m) and angle_deg (rotation about hinge/axis); linear in between, held after the last row. Relative paths are relative to the case file.")
+
+    @field_validator("file")
+    @classmethod
+    def _resolve_file(cls, v, info: ValidationInfo):
+        return _resolve_path(v, info)
+
+
+class Geometry(_Model):
+    """One primitive and how it is filled."""
+
+    shape: Literal["box", "rect", "disk", "cylinder", "cone", "sphere", "torus", "plane", "topography", "stl"] = Field(
+        description="box (center+size or lo+hi), sphere (2D: circle), cylinder and cone (center of the base, axis local z), torus (center, axis local z), disk and rect (surfaces, normal local z, 2D rect: a segment with normal local y), plane (point, normal, clipped to lo..hi or the tank), topography (a DEM or x y z file), stl (a triangle mesh).")
+    fill: Literal["fluid", "walls", "solid"] = Field(
+        description="fluid: fluid particles inside; solid: boundary particles in the outer `layers` of the inside (an obstacle or a body); walls: boundary layers just outside a closed shape (a container) or behind a surface. Fluid is removed where solids and walls lie.")
+    name: str = Field("", description="Name of this piece (bodies, force output).")
+    center: Vector | None = Field(None, description="Centre of the shape (cylinder, cone: of the base; stl: where the mesh's origin goes), m.")
+    size: Vector | None = Field(None, description="box: edge lengths along its own axes; rect: side lengths (3D: 2 values, 2D: 1), m.")
+    lo: Vector | None = Field(None, description="box: lower corner (before rotation about its centre); plane: lower corner of the clip box, m.")
+    hi: Vector | None = Field(None, description="box: upper corner; plane: upper corner of the clip box, m.")
+    radius: PositiveFloat | None = Field(None, description="sphere, cylinder, disk: radius; cone: base radius; torus: distance from the axis to the tube centre, m.")
+    radius_top: Annotated[float, Field(ge=0)] | None = Field(None, description="cone: radius at the top (0: a sharp cone), m.")
+    minor_radius: PositiveFloat | None = Field(None, description="torus: tube radius, m.")
+    height: PositiveFloat | None = Field(None, description="cylinder, cone: height along the axis, m.")
+    point: Vector | None = Field(None, description="plane: a point of the plane, m.")
+    normal: Vector | None = Field(None, description="plane: normal towards the fluid (any length); behind it is solid.")
+    file: str | None = Field(None, description="topography: ASCII DEM (header north/south/east/west/rows/cols, then rows of elevations, north first) or a plain array x y z (2D: x y) on a regular grid; stl: an ASCII or binary STL. Relative to the case file.")
+    format: Literal["auto", "dem", "xyz"] = Field("auto", description="topography: file format; auto: a DEM when the file starts with a 'key: value' header.")
+    offset: Vector | None = Field(None, description="topography: translation added to the file's coordinates, m.")
+    scale: PositiveFloat = Field(1.0, description="stl: factor on the mesh coordinates (e.g. 0.001 for millimetres).")
+    inside_test: Literal["parity", "winding"] = Field("parity", description="stl: ray parity (fast, closed meshes) or generalised winding number (robust to holes, O(points x triangles)).")
+    rotation: Rotation | None = Field(None, description="Rotation of the shape about its centre (plane: use the normal).")
+    layers: int | Literal["auto", "full"] = Field("auto", description="Layers of boundary particles for solid and walls; 'auto' fills the kernel support (ceil(2 h / dp)); 'full': a solid filled throughout.")
+    open_top: bool = Field(False, description="walls of a closed shape: leave out the part above its top (an open container).")
+    surface: float | None = Field(None, description="fluid: level of the free surface for the hydrostatic initial density, m; default the top of the shape.")
+    motion: Motion | None = Field(None, description="A prescribed motion: the solid (or walls) becomes a moving body.")
+
+    @field_validator("file")
+    @classmethod
+    def _resolve_file(cls, v, info: ValidationInfo):
+        return _resolve_path(v, info)
+
+
+class Damping(_Model):
+    """A sponge layer: fluid velocities are relaxed towards zero, u <- u / (1 + dt sigma),
+    sigma = strength s^2, s going from 0 at `start` to 1 at `end`."""
+
+    axis: Literal["x", "y", "z"] = Field("x", description="Axis along which the damping grows.")
+    start: float = Field(description="Coordinate where the damping begins (sigma = 0), m.")
+    end: float = Field(description="Coordinate of full damping (sigma = strength), m; beyond it the damping stays at full strength. end < start: a zone at the low end.")
+    strength: PositiveFloat = Field(10.0, description="Damping rate sigma at full strength, 1/s (a few times the wave frequency absorbs well).")
+
+
+def _resolve_path(v, info):
+    """A relative path is taken relative to the case file's directory when that exists."""
+    if v is None:
+        return v
+    base = (info.context or {}).get("base_dir") if info is not None else None
+    p = Path(v)
+    if base is not None and not p.is_absolute() and (Path(base) / p).exists():
+        return str(Path(base) / p)
+    return v
+
+
 class Case(_Model):
     """A whole case. `schema_version` must match the version gsph understands."""
 
@@ -127,8 +242,10 @@ class Case(_Model):
     sph: SPH
     time: Time
     tank: Tank | None = Field(None, description="A box tank with walls of boundary particles.")
-    fluid: list[FluidBox] = Field(description="Boxes filled with fluid (at least one).", min_length=1)
+    fluid: list[FluidBox] = Field(default_factory=list, description="Boxes filled with fluid (at least one fluid box or a [[geometry]] with fill = 'fluid').")
     solids: list[SolidBox] = Field(default_factory=list, description="Fixed solid boxes made of boundary particles (fluid inside them is removed).")
+    geometry: list[Geometry] = Field(default_factory=list, description="Geometry primitives filled as fluid, walls or solids, optionally moving (see gsph.scene).")
+    damping: list[Damping] = Field(default_factory=list, description="Sponge layers that absorb waves (e.g. at the far end of a flume).")
     physics: Physics = Field(default_factory=Physics)
     output: Output = Field(default_factory=Output)
     run: Run = Field(default_factory=Run)
@@ -189,6 +306,91 @@ class Case(_Model):
             raise ValueError("; ".join(problems))
         return self
 
+    @model_validator(mode="after")
+    def _check_scene(self) -> "Case":
+        """[[geometry]], motions and [[damping]]: parameters that fit the shape and the dimension."""
+        d = self.domain.dim
+        problems: list[str] = []
+        if not self.fluid and not any(g.fill == "fluid" for g in self.geometry):
+            problems.append("fluid: required: at least one [[fluid]] box or a [[geometry]] with fill = 'fluid'")
+        for k, g in enumerate(self.geometry):
+            at = f"geometry.{k}"
+            if g.shape in SHAPES_3D_ONLY and d != 3:
+                problems.append(f"{at}.shape: {g.shape!r} exists in 3D only (domain.dim = {d}); in 2D use box, sphere (a circle), rect (a segment), plane or topography")
+                continue
+            if g.fill == "fluid" and g.shape in SURFACE_SHAPES:
+                problems.append(f"{at}.fill: a {g.shape!r} is a surface with no inside to fill with fluid; fill = 'walls' or 'solid'")
+            if g.layers == "full" and (g.fill != "solid" or g.shape in SURFACE_SHAPES):
+                problems.append(f"{at}.layers: 'full' fills a closed solid throughout; not for fill = {g.fill!r} of a {g.shape!r}")
+            if isinstance(g.layers, int) and g.layers < 1:
+                problems.append(f"{at}.layers: at least 1, got {g.layers!r}")
+            alternatives, optional = SHAPE_PARAMS[g.shape]
+            given = {p for p in GEOMETRY_PARAMS if getattr(g, p) is not None and p not in ("format", "inside_test", "scale")}
+            if g.format != "auto":
+                given.add("format")
+            if g.inside_test != "parity":
+                given.add("inside_test")
+            if g.scale != 1.0:
+                given.add("scale")
+            allowed = set(optional).union(*alternatives)
+            for p in sorted(given - allowed):
+                problems.append(f"{at}.{p}: does not apply to shape {g.shape!r} (value {getattr(g, p)!r}); it takes {', '.join(sorted(allowed))}")
+            if not any(set(alt) <= given for alt in alternatives):
+                want = " or ".join("+".join(alt) for alt in alternatives)
+                missing = sorted(set(alternatives[0]) - given)
+                problems.append(f"{at}: shape {g.shape!r} needs {want}; missing {', '.join(missing)}")
+            for p in ("center", "lo", "hi", "point", "normal", "offset"):
+                v = getattr(g, p)
+                if v is not None and len(v) != d:
+                    problems.append(f"{at}.{p}: expected {d} components for a {d}D case, got {len(v)} ({v!r})")
+            if g.size is not None:
+                n = d if g.shape == "box" else d - 1
+                if len(g.size) != n:
+                    problems.append(f"{at}.size: a {g.shape!r} takes {n} edge lengths in {d}D, got {len(g.size)} ({g.size!r})")
+                elif any(not x > 0 for x in g.size):
+                    problems.append(f"{at}.size: every edge must be > 0, got {g.size!r}")
+            if g.shape == "box" and g.lo is not None and g.hi is not None and len(g.lo) == d == len(g.hi):
+                if any(not g.hi[a] > g.lo[a] for a in range(d)):
+                    problems.append(f"{at}: hi must exceed lo on every axis, got lo={g.lo!r} hi={g.hi!r}")
+            if g.shape == "torus" and g.radius is not None and g.minor_radius is not None and not g.minor_radius < g.radius:
+                problems.append(f"{at}.minor_radius: must be smaller than radius = {g.radius!r}, got {g.minor_radius!r}")
+            if g.shape == "cone" and g.radius_top is not None and g.radius is not None and g.radius_top > 0 and g.radius == 0:
+                problems.append(f"{at}.radius: must be > 0")
+            if g.normal is not None and not any(x != 0 for x in g.normal):
+                problems.append(f"{at}.normal: must be non-zero, got {g.normal!r}")
+            if g.shape == "plane" and (g.lo is None or g.hi is None) and self.tank is None:
+                problems.append(f"{at}: a plane needs a clip box lo+hi (or a [tank] to clip it to)")
+            if g.file is not None and g.shape in ("topography", "stl"):
+                what = "STL" if g.shape == "stl" else "topography (DEM)"
+                if not Path(g.file).is_file():
+                    problems.append(f"{at}.file: {what} file {g.file!r} not found")
+            r = g.rotation
+            if r is not None:
+                if d == 2 and (r.axis is not None or r.euler_deg is not None):
+                    problems.append(f"{at}.rotation: 2D shapes rotate in the plane by angle_deg only (no axis, no euler_deg)")
+                if d == 3:
+                    if r.euler_deg is not None and (r.angle_deg != 0.0 or r.axis is not None):
+                        problems.append(f"{at}.rotation: give euler_deg or angle_deg+axis, not both")
+                    if r.euler_deg is not None and len(r.euler_deg) != 3:
+                        problems.append(f"{at}.rotation.euler_deg: expected 3 angles, got {r.euler_deg!r}")
+                    if r.axis is not None and (len(r.axis) != 3 or not any(x != 0 for x in r.axis)):
+                        problems.append(f"{at}.rotation.axis: expected a non-zero 3-vector, got {r.axis!r}")
+                if g.shape in ("plane", "topography"):
+                    problems.append(f"{at}.rotation: a {g.shape!r} is placed by its {'normal' if g.shape == 'plane' else 'file and offset'}, not rotated")
+            if g.motion is not None:
+                if g.fill == "fluid":
+                    problems.append(f"{at}.motion: only a solid or walls can move (fill = {g.fill!r})")
+                problems.extend(_motion_problems(f"{at}.motion", g.motion, d))
+        for k, z in enumerate(self.damping):
+            at = f"damping.{k}"
+            if "xyz".index(z.axis) >= d:
+                problems.append(f"{at}.axis: {z.axis!r} is not an axis of a {d}D case")
+            if z.start == z.end:
+                problems.append(f"{at}: start and end must differ, got {z.start!r}")
+        if problems:
+            raise ValueError("; ".join(problems))
+        return self
+
     # Derived values in one place --------------------------------------------------------------
     @property
     def vertical(self) -> int:
@@ -218,8 +420,15 @@ class Case(_Model):
     @property
     def fluid_height(self) -> float:
         v = self.vertical
-        top = max(f.hi[v] for f in self.fluid)
-        bottom = min(f.lo[v] for f in self.fluid)
+        tops = [f.hi[v] for f in self.fluid]
+        bottoms = [f.lo[v] for f in self.fluid]
+        for g in self.geometry:
+            if g.fill == "fluid":
+                lo, hi = _rough_extent(g, v)
+                tops.append(hi if g.surface is None else g.surface)
+                bottoms.append(lo)
+        top = max(tops)
+        bottom = min(bottoms)
         if self.tank is not None:
             bottom = min(bottom, self.tank.lo[v])
         return top - bottom
@@ -234,6 +443,70 @@ class Case(_Model):
     @property
     def output_dir(self) -> Path:
         return Path(self.output.dir.replace("{case.name}", self.case.name))
+
+
+def _motion_problems(at: str, m: Motion, d: int) -> list[str]:
+    need = {
+        "constant_velocity": ("velocity",),
+        "uniform_acceleration": ("acceleration",),
+        "piston_regular": ("period",),
+        "flap_regular": ("period", "hinge", "depth"),
+        "piston_solitary": ("amplitude", "depth"),
+        "timeseries": ("file",),
+    }[m.type]
+    takes = {
+        "constant_velocity": ("velocity", "t_stop"),
+        "uniform_acceleration": ("acceleration", "direction", "distance", "t_stop"),
+        "piston_regular": ("period", "stroke", "wave_height", "depth", "ramp", "direction", "t_stop"),
+        "flap_regular": ("period", "stroke", "wave_height", "depth", "ramp", "hinge", "axis", "t_stop"),
+        "piston_solitary": ("amplitude", "depth", "direction"),
+        "timeseries": ("file", "hinge", "axis"),
+    }[m.type]
+    out = []
+    for p in need:
+        if getattr(m, p) is None:
+            out.append(f"{at}.{p}: required for motion type {m.type!r}")
+    for p in ("velocity", "direction", "acceleration", "distance", "stroke", "wave_height", "period",
+              "ramp", "depth", "amplitude", "hinge", "axis", "file", "t_stop"):
+        if getattr(m, p) is not None and p not in takes:
+            out.append(f"{at}.{p}: does not apply to motion type {m.type!r} (value {getattr(m, p)!r}); it takes {', '.join(takes)}")
+    if m.type == "uniform_acceleration" and m.distance is None and m.t_stop is None:
+        out.append(f"{at}: uniform_acceleration needs distance or t_stop (where it stops)")
+    if m.type in ("piston_regular", "flap_regular"):
+        if (m.stroke is None) == (m.wave_height is None):
+            out.append(f"{at}: {m.type} needs either stroke or wave_height (with depth), not both")
+        if m.wave_height is not None and m.depth is None:
+            out.append(f"{at}.depth: required with wave_height (the stroke comes from the Biesel transfer function)")
+    for p in ("velocity", "direction", "hinge"):
+        v = getattr(m, p)
+        if v is not None and len(v) != d:
+            out.append(f"{at}.{p}: expected {d} components for a {d}D case, got {len(v)} ({v!r})")
+    if m.direction is not None and not any(x != 0 for x in m.direction):
+        out.append(f"{at}.direction: must be non-zero, got {m.direction!r}")
+    if m.axis is not None and (d != 3 or len(m.axis) != 3 or not any(x != 0 for x in m.axis)):
+        out.append(f"{at}.axis: a non-zero 3-vector, and only in 3D (2D rotates in the plane), got {m.axis!r}")
+    if m.t_stop is not None and not m.t_stop > m.t_start:
+        out.append(f"{at}.t_stop: must be after t_start = {m.t_start!r}, got {m.t_stop!r}")
+    if m.file is not None and not Path(m.file).is_file():
+        out.append(f"{at}.file: motion time series {m.file!r} not found")
+    if m.type == "flap_regular" and m.hinge is not None and m.depth is not None and len(m.hinge) == d:
+        if not m.depth > m.hinge[d - 1]:
+            out.append(f"{at}.depth: the still-water level depth = {m.depth!r} must be above the hinge (height {m.hinge[d - 1]!r})")
+    return out
+
+
+def _rough_extent(g: Geometry, v: int) -> tuple[float, float]:
+    """Vertical extent of a fluid shape, conservatively (for c0 = 'auto' and the domain)."""
+    if g.lo is not None and g.hi is not None and g.rotation is None:
+        return g.lo[v], g.hi[v]
+    c = g.center[v] if g.center is not None else 0.0
+    if g.lo is not None and g.hi is not None:
+        c = 0.5 * (g.lo[v] + g.hi[v])
+        r = 0.5 * math.dist(g.lo, g.hi)
+    else:
+        r = math.sqrt(sum(x * x for x in (g.size or []))) / 2.0
+        r = max(r, (g.radius or 0.0) + (g.minor_radius or 0.0), g.height or 0.0)
+    return c - r, c + r
 
 
 # ------------------------------------------------------------------------------------ loading
@@ -338,9 +611,10 @@ def apply_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any
     return data
 
 
-def case_from_dict(data: dict[str, Any], source: str = "case") -> Case:
+def case_from_dict(data: dict[str, Any], source: str = "case", base_dir: str | Path | None = None) -> Case:
+    """Validate a case; relative file paths in it are looked up under base_dir first."""
     try:
-        return Case.model_validate(data)
+        return Case.model_validate(data, context={"base_dir": str(base_dir)} if base_dir is not None else None)
     except ValidationError as err:
         raise CaseError(_messages(err), source) from None
 
@@ -357,7 +631,7 @@ def load_case(path: str | Path, overrides: list[str] | None = None) -> Case:
     except tomllib.TOMLDecodeError as exc:
         raise CaseError([f"TOML syntax error: {exc}"], str(path)) from None
     data = apply_overrides(data, overrides or [])
-    return case_from_dict(data, str(path))
+    return case_from_dict(data, str(path), base_dir=path.parent)
 
 
 def resolved_toml(case: Case) -> str:

@@ -82,6 +82,10 @@ class Simulation:
         # finish(sim), called in order (prescribed motions, output writers, diagnostics, stop
         # checks). The particle snapshots are the first.
         self.callbacks = []
+        # the scene's own callbacks first (moving bodies, sponge layers): writers see their result
+        from .scene.damping import scene_callbacks
+
+        self.callbacks.extend(scene_callbacks(self))
         if write_output:
             from .io.netcdf import ParticleSnapshots
 
