@@ -49,6 +49,7 @@ class Domain(_Model):
     dim: Literal[2, 3] = Field(description="Number of space dimensions. 2D uses (x, y) with y up; 3D (x, y, z) with z up.")
     lo: Vector | None = Field(None, description="Lower corner of the computational domain, m. Default: the tank and its walls plus a margin.")
     hi: Vector | None = Field(None, description="Upper corner of the computational domain, m. Default: the tank and its walls plus a margin (2 tank heights above an open top).")
+    periodic: list[Literal["x", "y"]] = Field(default_factory=list, description="Periodic axes: a particle leaving the domain through one face re-enters through the opposite one, and neighbours are found across it. Needs domain.lo and domain.hi, no tank walls across a periodic axis (use solids as plates), and a domain at least 3 cells (about 7 h) long along it.")
 
 
 class Tank(_Model):
@@ -77,26 +78,36 @@ class Physics(_Model):
     c0: PositiveFloat | Literal["auto"] = Field("auto", description="Reference speed of sound, m/s; 'auto' = 10 max(sqrt(2 g H), u_max) keeps Mach < 0.1.")
     u_max: Annotated[float, Field(ge=0)] = Field(0.0, description="Expected maximum flow speed for c0 = 'auto', m/s (0: from the fluid height alone).")
     gravity: Vector | None = Field(None, description="Gravity vector, m/s^2. Default: 9.81 m/s^2 down the vertical axis.")
-    viscosity: Literal["artificial", "none"] = Field("artificial", description="Viscosity model: Monaghan artificial viscosity or none.")
+    viscosity: Literal["artificial", "laminar", "sps", "none"] = Field("artificial", description="Viscosity model: Monaghan artificial viscosity; laminar (Morris 1997, with nu or mu); sps: laminar plus the Sub-Particle-Scale LES stress of Dalrymple & Rogers (2006); none. laminar and sps add the time-step limit 0.125 h^2 / nu.")
     alpha: Annotated[float, Field(ge=0)] = Field(0.05, description="Artificial viscosity coefficient alpha (dimensionless).")
     beta: Annotated[float, Field(ge=0)] = Field(0.0, description="Artificial viscosity coefficient beta (dimensionless).")
-    diffusion: Literal["none", "molteni"] = Field("none", description="Density diffusion: none or Molteni-Colagrossi delta-SPH.")
+    nu: PositiveFloat | None = Field(None, description="Kinematic viscosity of the laminar and sps models, m^2/s. Default: 1e-6 (water), or mu / rho0 when mu is given.")
+    mu: PositiveFloat | None = Field(None, description="Dynamic viscosity of the laminar and sps models, Pa s (instead of nu).")
+    sps_smagorinsky: PositiveFloat = Field(0.12, description="Smagorinsky constant C_s of the sps model (eddy viscosity (C_s dp)^2 |S|).")
+    sps_blin: Annotated[float, Field(ge=0)] = Field(0.0066, description="Isotropic constant C_I of the sps model (Blin et al. 2002).")
+    diffusion: Literal["none", "molteni", "ferrari", "fourtakas"] = Field("none", description="Density diffusion: none; Molteni-Colagrossi delta-SPH; Ferrari et al. (2009; delta multiplies Ferrari's term, which is delta = 1 in the paper); Fourtakas et al. (2019): Molteni-Colagrossi without its hydrostatic part.")
     delta: Annotated[float, Field(ge=0)] = Field(0.1, description="Density diffusion coefficient delta (dimensionless).")
     shepard: bool = Field(False, description="Divide the continuity and momentum sums by the Shepard factor gamma_i = sum_j W_ij m_j / rho_j (fluid particles).")
-    boundary: Literal["dynamic"] = Field("dynamic", description="Boundary model: dynamic boundary particles (wall density from the continuity equation).")
+    density_reinit: Literal["none", "shepard"] = Field("none", description="Density re-initialisation of the fluid every reinit_every steps: none, or the Shepard filter rho_i = sum_j m_j W_ij / sum_j V_j W_ij.")
+    reinit_every: Annotated[int, Field(gt=0)] = Field(30, description="Steps between density re-initialisations.")
+    xsph: Annotated[float, Field(ge=0, le=1)] = Field(0.0, description="XSPH velocity correction epsilon of the particle positions (0: off; 0.5 is usual).")
+    boundary: Literal["dynamic", "lennard_jones", "monaghan_kajtar"] = Field("dynamic", description="Boundary model: dynamic boundary particles (wall density from the continuity equation); lennard_jones: GPUSPH's repulsive walls (D ((r0/r)^12 - (r0/r)^6) / r^2); monaghan_kajtar: Monaghan & Kajtar (2009) repulsive walls. The repulsive walls take no part in the SPH sums.")
+    wall_slip: Literal["no_slip", "free_slip"] = Field("no_slip", description="Viscous coupling of the fluid with wall particles: no_slip (the viscosity model acts between fluid and walls, which move with their velocity) or free_slip (no viscous force from walls).")
+    wall_strength: PositiveFloat | Literal["auto"] = Field("auto", description="Strength of the repulsive walls, m^2/s^2: Lennard-Jones D ('auto': 5 g H) or Monaghan-Kajtar K ('auto': 2 g H), H the fluid height.")
+    wall_range: PositiveFloat | Literal["auto"] = Field("auto", description="Range of the repulsive walls, m: Lennard-Jones r0 or Monaghan-Kajtar d (support 2d); 'auto': dp.")
     precision: Literal["single", "double"] = Field("single", description="Floating-point precision of particle data and kernels.")
 
 
 class SPH(_Model):
     dp: PositiveFloat = Field(description="Initial particle spacing, m.")
     h_over_dp: Annotated[float, Field(gt=0.5, le=3.0)] = Field(1.3, description="Smoothing length over particle spacing; support radius is 2 h.")
-    kernel: Literal["wendland_c2", "cubic_spline"] = Field("wendland_c2", description="Smoothing kernel.")
+    kernel: Literal["wendland_c2", "cubic_spline", "quadratic", "gaussian"] = Field("wendland_c2", description="Smoothing kernel: Wendland C2, cubic spline, GPUSPH's quadratic, or a Gaussian truncated at 2h.")
     cell_skin: Annotated[float, Field(ge=0, le=1)] = Field(0.1, description="Extra cell size beyond the support 2h, as a fraction of 2h; particles may move skin/2 between rebuilds.")
 
 
 class Time(_Model):
     t_end: PositiveFloat = Field(description="Physical end time, s.")
-    cfl: Annotated[float, Field(gt=0, le=1)] = Field(0.25, description="Factor on the time-step limits (acoustic, force, viscous).")
+    cfl: Annotated[float, Field(gt=0, le=1)] = Field(0.25, description="Factor on the acoustic and force time-step limits (the viscous limit 0.125 h^2 / nu of the laminar models carries its own factor).")
     integrator: Literal["predictor_corrector", "symplectic"] = Field(
         "predictor_corrector",
         description="predictor_corrector: GPUSPH's two-pass midpoint scheme; symplectic: kick-drift-kick leapfrog, one force pass per step.")
@@ -179,6 +190,21 @@ class Case(_Model):
                 problems.append(f"solids.{k}.size: every edge must be > 0, got {s.size!r}")
         if self.domain.lo is not None and self.domain.hi is not None:
             box_ok("domain", self.domain.lo, self.domain.hi)
+        for axis in self.domain.periodic:
+            if self.domain.lo is None or self.domain.hi is None:
+                problems.append(f"domain.periodic: periodic axis {axis!r} needs domain.lo and domain.hi (the periodic length)")
+            if self.tank is not None:
+                problems.append(f"domain.periodic: the tank has walls across the periodic axis {axis!r}; use solids as plates instead")
+            elif self.domain.lo is not None and self.domain.hi is not None:
+                a = "xy".index(axis)
+                cell = 2.0 * self.h * (1.0 + self.sph.cell_skin)
+                if math.floor((self.domain.hi[a] - self.domain.lo[a]) / cell) < 3:
+                    problems.append(f"domain.periodic: the domain is {self.domain.hi[a] - self.domain.lo[a]!r} m long along {axis!r}; "
+                                    f"a periodic axis needs at least 3 cells of 2h (1 + sph.cell_skin) = {cell:.4g} m")
+        if len(set(self.domain.periodic)) != len(self.domain.periodic):
+            problems.append(f"domain.periodic: an axis is repeated in {self.domain.periodic!r}")
+        if self.physics.nu is not None and self.physics.mu is not None:
+            problems.append(f"physics: give nu ({self.physics.nu!r}) or mu ({self.physics.mu!r}), not both")
         for k, f in enumerate(self.fluid):
             n = 1
             for a in range(d):
@@ -201,6 +227,14 @@ class Case(_Model):
         g = [0.0] * self.domain.dim
         g[self.vertical] = -9.81
         return tuple(g)
+
+    @property
+    def nu(self) -> float:
+        """Kinematic viscosity of the laminar models, m^2/s."""
+        p = self.physics
+        if p.nu is not None:
+            return float(p.nu)
+        return float(p.mu) / p.rho0 if p.mu is not None else 1e-6
 
     @property
     def h(self) -> float:

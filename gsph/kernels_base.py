@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import pairs
+from .model_passes import ModelPasses
 from .state import ARRAYS, ParticleState
 from .physics.updates import make_updates
 
@@ -35,7 +36,8 @@ class KernelsBase:
         self.launch_kick_drift = b.launcher(kick_drift)
         self.launch_kick = b.launcher(kick)
         self.stats_fn = pairs.make_particle_stats(phys, exact)
-        self.compiled = ["forces", "cells", "predict", "correct", "kick_drift", "kick", "stats"]
+        self.models = ModelPasses(b, phys, fast)  # the model menu's extra passes (gsph.model_passes)
+        self.compiled = ["forces", "cells", "predict", "correct", "kick_drift", "kick", "stats"] + self.models.compiled
 
     def workspace(self, state, grid, prm):
         """Device buffers for a run: the state, its spare (the last good state after a sort),
@@ -55,6 +57,7 @@ class KernelsBase:
         ws.offset = b.zeros((grid.ncells + 1,), np.uint32)
         ws.prm = b.to_device(prm.astype(self.F))
         ws.rho0 = self.F(prm[pairs.P_RHO0])
+        self.models.workspace(ws)
         self._init_workspace(ws)
         return ws
 
@@ -71,7 +74,8 @@ class KernelsBase:
 
     # the passes ---------------------------------------------------------------------------
     def forces(self, ws, posm, velr, acc):
-        self.launch_forces(ws.n, posm, velr, ws.state.kind, ws.cellid, ws.offset, ws.gridn, ws.prm, acc)
+        self.models.before_forces(ws, posm, velr)
+        self.launch_forces(ws.n, posm, velr, ws.state.kind, ws.cellid, ws.offset, ws.gridn, ws.prm, ws.aux, acc)
 
     def predict(self, ws, dt):
         s = ws.state

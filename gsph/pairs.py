@@ -18,10 +18,11 @@ import math
 
 import numpy as np
 
+from .physics.boundaries import make_wall_force
 from .physics.diffusion import make_diffusion
 from .physics.eos import make_tait
 from .physics.kernels import make_kernel
-from .physics.viscosity import make_viscosity
+from .physics.viscosity import make_laminar, make_sps_stress, make_viscosity
 
 FLUID = 0
 WALL = 1
@@ -32,43 +33,51 @@ def _plain(fn):
 
 # Layout of the run-time parameter array (one small array, read once per thread).
 PARAM_NAMES = ("h", "inv_h", "wnorm", "gnorm", "support2", "eps2", "inv_rho0", "B", "c0",
-               "alpha", "beta", "eta2", "delta_h_c0", "gx", "gy", "gz", "rho0", "wself")
+               "alpha", "beta", "eta2", "delta_h_c0", "gx", "gy", "gz", "rho0", "wself",
+               # the model menu: laminar 2 mu, SPS (C_s dp)^2 and 2/3 C_I dp^2, Fourtakas rho0/c0^2,
+               # repulsive walls' strength and range, XSPH epsilon, periodic lengths along x and y
+               "two_mu", "smag", "blin", "hyd", "wall_k", "wall_r", "xsph_eps", "lx", "ly")
 P = {name: k for k, name in enumerate(PARAM_NAMES)}
 (P_H, P_INV_H, P_WNORM, P_GNORM, P_SUPPORT2, P_EPS2, P_INV_RHO0, P_B, P_C0, P_ALPHA, P_BETA,
- P_ETA2, P_DHC0, P_GX, P_GY, P_GZ, P_RHO0, P_WSELF) = range(len(PARAM_NAMES))
+ P_ETA2, P_DHC0, P_GX, P_GY, P_GZ, P_RHO0, P_WSELF,
+ P_TWO_MU, P_SMAG, P_BLIN, P_HYD, P_WALL_K, P_WALL_R, P_XSPH, P_LX, P_LY) = range(len(PARAM_NAMES))
 
 # Layout of the grid description arrays.
 #   gridf = (lo_x, lo_y, lo_z, inv_cell_x, inv_cell_y, inv_cell_z, hi_x, hi_y, hi_z)
 #   gridn = (nx, ny, nz)
 
 
-def make_force_particle(phys, jit=_plain):
-    """The gather pass: d rho/dt and dv/dt of particle i from its neighbours."""
+def aux_layout(phys):
+    """Columns of the per-particle auxiliary array `aux` (n, width): the SPS stress tau/rho
+    (xx, xy, xz, yy, yz, zz), written by the strain pass before the forces, and the XSPH
+    correction (3), written by the force pass. width >= 1 (a dummy column when unused)."""
+    sps = phys.viscosity == "sps"
+    tau = 0
+    xsph = 6 if sps else 0
+    width = max(1, (6 if sps else 0) + (3 if phys.xsph else 0))
+    return {"tau": tau, "xsph": xsph, "width": width}
+
+
+def make_gather(phys, body, jit=_plain):
+    """The neighbour loop, written once for every pass: calls
+    ``acc = body(ctx, j, rx, ry, rz, r2, posm, velr, kind, aux, acc)`` for each neighbour j of
+    particle i inside the support (i itself excluded), with (rx, ry, rz) = x_i - x_j taken as
+    the minimum image across periodic faces, and returns the accumulated tuple `acc`.
+
+    Periodic axes (compile-time choices): the neighbour cells wrap around and a particle in a
+    wrapped cell is shifted by the domain length (prm lx, ly). The grid needs >= 3 cells along a
+    periodic axis (checked by the Simulation), so that no cell is visited twice."""
     F = phys.float_type
-    ZERO = F(0.0); ONE = F(1.0)
-    U0 = np.uint32(0); U1 = np.uint32(1); U2 = np.uint32(2); U3 = np.uint32(3)
-    I0 = np.int32(0); I1 = np.int32(1)
+    ZERO = F(0.0)
+    U0 = np.uint32(0); U1 = np.uint32(1); U2 = np.uint32(2)
+    I0 = np.int32(0); I1 = np.int32(1); I2 = np.int32(2)
     THREE_D = phys.dim == 3
-    SHEPARD = bool(phys.shepard)
-    DIFFUSION = phys.diffusion != "none"
-    VISCOSITY = phys.viscosity != "none"
-    FLUID_K = np.uint8(FLUID)
-    w, dw = make_kernel(phys.kernel, F, jit)
-    pressure = make_tait(F, phys.gamma, jit)
-    visc = make_viscosity(phys.viscosity, F, jit)
-    diffuse = make_diffusion(phys.diffusion, F, jit)
+    PX = bool(phys.periodic_x)
+    PY = bool(phys.periodic_y)
 
-    def force_particle(i, posm, velr, kind, cellid, offset, gridn, prm, acc):
-        h = prm[P_H]; inv_h = prm[P_INV_H]; wnorm = prm[P_WNORM]; gnorm = prm[P_GNORM]
-        support2 = prm[P_SUPPORT2]; eps2 = prm[P_EPS2]; inv_rho0 = prm[P_INV_RHO0]; B = prm[P_B]
-        c0 = prm[P_C0]; alpha = prm[P_ALPHA]; beta = prm[P_BETA]; eta2 = prm[P_ETA2]
-        dhc0 = prm[P_DHC0]
-
-        xi = posm[i, U0]; yi = posm[i, U1]; zi = posm[i, U2]; mi = posm[i, U3]
-        ui = velr[i, U0]; vi = velr[i, U1]; wi = velr[i, U2]; rhoi = velr[i, U3]
-        fluid_i = kind[i] == FLUID_K
-        pri = pressure(rhoi, inv_rho0, B) / (rhoi * rhoi)
-
+    def gather(i, posm, velr, kind, aux, cellid, offset, gridn, prm, ctx, acc):
+        support2 = prm[P_SUPPORT2]; eps2 = prm[P_EPS2]
+        xi = posm[i, U0]; yi = posm[i, U1]; zi = posm[i, U2]
         # unsigned division: no Python floor-division sign fix-ups
         unx = np.uint32(gridn[U0]); uny = np.uint32(gridn[U1])
         c = np.uint32(cellid[i])
@@ -78,68 +87,326 @@ def make_force_particle(phys, jit=_plain):
         cy = np.int32(rest - cz_u * uny); cz = np.int32(cz_u)
         nx = np.int32(unx); ny = np.int32(uny); nz = np.int32(gridn[U2])
         x0 = np.int32(max(cx - I1, I0)); x1 = np.int32(min(cx + I1, nx - I1))
-        y0 = np.int32(max(cy - I1, I0)); y1 = np.int32(min(cy + I1, ny - I1))
+        if PY:
+            y0 = np.int32(cy - I1); y1 = np.int32(cy + I1)
+        else:
+            y0 = np.int32(max(cy - I1, I0)); y1 = np.int32(min(cy + I1, ny - I1))
         if THREE_D:
             z0 = np.int32(max(cz - I1, I0)); z1 = np.int32(min(cz + I1, nz - I1))
         else:
             z0 = cz; z1 = cz
-
-        drho = ZERO; ax = ZERO; ay = ZERO; az = ZERO
-        shep = ZERO
+        # along a periodic x the row is one contiguous range of cells plus, at either end of the
+        # grid, the wrapped cell of the other end
+        nseg = I1; xw = I0; sxw = ZERO
+        if PX:
+            lx = prm[P_LX]
+            if cx == I0:
+                nseg = I2; xw = np.int32(nx - I1); sxw = lx
+            elif cx == nx - I1:
+                nseg = I2; xw = I0; sxw = -lx
+        if PY:
+            ly = prm[P_LY]
         zz = z0
         while zz <= z1:
             yy = y0
             while yy <= y1:
-                # the x-neighbour cells of one row are consecutive: one contiguous range of j
-                row = np.uint32((zz * ny + yy) * nx)
-                j = np.uint32(offset[np.uint32(row + np.uint32(x0))])
-                je = np.uint32(offset[np.uint32(row + np.uint32(x1) + U1)])
-                while j < je:
-                    rx = xi - posm[j, U0]; ry = yi - posm[j, U1]; rz = zi - posm[j, U2]
-                    r2 = rx * rx + ry * ry + rz * rz
-                    if r2 < support2 and r2 > eps2:
-                        fluid_j = kind[j] == FLUID_K
-                        if fluid_i or fluid_j:
-                            r = math.sqrt(r2)
-                            q = r * inv_h
-                            fgrad = gnorm * dw(q) / r
-                            mj = posm[j, U3]; rhoj = velr[j, U3]
-                            du = ui - velr[j, U0]; dv = vi - velr[j, U1]; dwz = wi - velr[j, U2]
-                            vr = du * rx + dv * ry + dwz * rz
-                            drho += mj * vr * fgrad
-                            if fluid_i:
-                                volj = mj / rhoj
-                                if SHEPARD:
-                                    shep += volj * wnorm * w(q)
-                                pij = pri + pressure(rhoj, inv_rho0, B) / (rhoj * rhoj)
-                                if VISCOSITY:
-                                    pij += visc(vr, r2, rhoi, rhoj, h, c0, alpha, beta, eta2)
-                                s = -mj * pij * fgrad
-                                ax += s * rx; ay += s * ry; az += s * rz
-                                if DIFFUSION and fluid_j:
-                                    drho += diffuse(rhoi, rhoj, r2, fgrad, volj, dhc0, eta2)
-                    j = np.uint32(j + U1)
+                yc = yy; sy = ZERO
+                if PY:
+                    if yy < I0:
+                        yc = np.int32(yy + ny); sy = ly
+                    elif yy >= ny:
+                        yc = np.int32(yy - ny); sy = -ly
+                row = np.uint32((zz * ny + yc) * nx)
+                seg = I0
+                while seg < nseg:
+                    xa = x0; xb = x1; sx = ZERO
+                    if PX:
+                        if seg == I1:
+                            xa = xw; xb = xw; sx = sxw
+                    j = np.uint32(offset[np.uint32(row + np.uint32(xa))])
+                    je = np.uint32(offset[np.uint32(row + np.uint32(xb) + U1)])
+                    while j < je:
+                        rx = xi - posm[j, U0]
+                        if PX:
+                            rx += sx
+                        ry = yi - posm[j, U1]
+                        if PY:
+                            ry += sy
+                        if THREE_D:
+                            rz = zi - posm[j, U2]
+                        else:
+                            rz = ZERO
+                        r2 = rx * rx + ry * ry + rz * rz
+                        if r2 < support2 and r2 > eps2:
+                            acc = body(ctx, j, rx, ry, rz, r2, posm, velr, kind, aux, acc)
+                        j = np.uint32(j + U1)
+                    seg = np.int32(seg + I1)
                 yy = np.int32(yy + I1)
             zz = np.int32(zz + I1)
+        return acc
 
+    return jit(gather)
+
+
+def make_force_particle(phys, jit=_plain):
+    """The gather pass: d rho/dt and dv/dt of particle i from its neighbours (and, with XSPH,
+    the position correction into aux)."""
+    F = phys.float_type
+    ZERO = F(0.0); ONE = F(1.0); TWO = F(2.0)
+    U0 = np.uint32(0); U1 = np.uint32(1); U2 = np.uint32(2); U3 = np.uint32(3)
+    SHEPARD = bool(phys.shepard)
+    DIFFUSION = phys.diffusion != "none"
+    FOURTAKAS = phys.diffusion == "fourtakas"
+    ARTIFICIAL = phys.viscosity == "artificial"
+    LAMINAR = phys.viscosity in ("laminar", "sps")
+    SPS = phys.viscosity == "sps"
+    REPULSIVE = phys.boundary in ("lennard_jones", "monaghan_kajtar")
+    NO_SLIP = phys.wall_slip == "no_slip"
+    XSPH = bool(phys.xsph)
+    lay = aux_layout(phys)
+    T0 = np.uint32(lay["tau"]); X0 = np.uint32(lay["xsph"])
+    T1 = np.uint32(T0 + 1); T2 = np.uint32(T0 + 2); T3 = np.uint32(T0 + 3); T4 = np.uint32(T0 + 4)
+    T5 = np.uint32(T0 + 5); X1 = np.uint32(X0 + 1); X2 = np.uint32(X0 + 2)
+    FLUID_K = np.uint8(FLUID)
+    w, dw = make_kernel(phys.kernel, F, jit)
+    pressure = make_tait(F, phys.gamma, jit)
+    visc = make_viscosity(phys.viscosity, F, jit)
+    laminar = make_laminar(F, jit)
+    diffuse = make_diffusion(phys.diffusion, F, jit)
+    wall_force = make_wall_force(phys.boundary, F, jit) if REPULSIVE else None
+
+    def make_body(fluid_i):
+        # fluid_i is a compile-time constant: the loop of a wall particle (dynamic boundaries: its
+        # continuity sum over fluid neighbours) is compiled apart from the loop of a fluid particle
+        def body(ctx, j, rx, ry, rz, r2, posm, velr, kind, aux, acc):
+            (ui, vi, wi, rhoi, pri, mi, inv_h, gnorm, wnorm, inv_rho0, B, c0, h, alpha, beta,
+             eta2, dcoef, two_mu, hyd, gx, gy, gz, wall_k, wall_r, txx, txy, txz, tyy, tyz, tzz) = ctx
+            drho, ax, ay, az, shep, xs, ys, zs = acc
+            fluid_j = kind[j] == FLUID_K
+            if not fluid_j:
+                if not fluid_i:
+                    return acc
+                if REPULSIVE:
+                    # a wall particle only pushes (and, no-slip, drags): it is not an SPH neighbour
+                    mj = posm[j, U3]
+                    f = wall_force(r2, mi, mj, wall_k, wall_r)
+                    ax += f * rx; ay += f * ry; az += f * rz
+                    if NO_SLIP and (ARTIFICIAL or LAMINAR):
+                        r = math.sqrt(r2)
+                        fgrad = gnorm * dw(r * inv_h) / r
+                        du = ui - velr[j, U0]; dv = vi - velr[j, U1]; dwz = wi - velr[j, U2]
+                        if ARTIFICIAL:
+                            s = -mj * visc(du * rx + dv * ry + dwz * rz, r2, rhoi, rhoi, h, c0, alpha, beta, eta2) * fgrad
+                            ax += s * rx; ay += s * ry; az += s * rz
+                        if LAMINAR:
+                            k = laminar(r2, fgrad, mj, rhoi, rhoi, two_mu, eta2)
+                            ax += k * du; ay += k * dv; az += k * dwz
+                    return (drho, ax, ay, az, shep, xs, ys, zs)
+            r = math.sqrt(r2)
+            q = r * inv_h
+            fgrad = gnorm * dw(q) / r
+            mj = posm[j, U3]; rhoj = velr[j, U3]
+            du = ui - velr[j, U0]; dv = vi - velr[j, U1]; dwz = wi - velr[j, U2]
+            vr = du * rx + dv * ry + dwz * rz
+            drho += mj * vr * fgrad
+            if fluid_i:
+                volj = mj / rhoj
+                wq = ZERO
+                if SHEPARD or XSPH:
+                    wq = wnorm * w(q)
+                if SHEPARD:
+                    shep += volj * wq
+                pij = pri + pressure(rhoj, inv_rho0, B) / (rhoj * rhoj)
+                if ARTIFICIAL:
+                    if fluid_j or NO_SLIP:
+                        pij += visc(vr, r2, rhoi, rhoj, h, c0, alpha, beta, eta2)
+                s = -mj * pij * fgrad
+                ax += s * rx; ay += s * ry; az += s * rz
+                if LAMINAR:
+                    if fluid_j or NO_SLIP:
+                        k = laminar(r2, fgrad, mj, rhoi, rhoj, two_mu, eta2)
+                        ax += k * du; ay += k * dv; az += k * dwz
+                if SPS:
+                    # sum_j m_j (tau_i/rho_i^2 + tau_j/rho_j^2) . grad_i W, tau/rho stored per particle
+                    ir = ONE / rhoj
+                    sxx = txx + aux[j, T0] * ir; sxy = txy + aux[j, T1] * ir; sxz = txz + aux[j, T2] * ir
+                    syy = tyy + aux[j, T3] * ir; syz = tyz + aux[j, T4] * ir; szz = tzz + aux[j, T5] * ir
+                    g = mj * fgrad
+                    ax += g * (sxx * rx + sxy * ry + sxz * rz)
+                    ay += g * (sxy * rx + syy * ry + syz * rz)
+                    az += g * (sxz * rx + syz * ry + szz * rz)
+                if DIFFUSION and fluid_j:
+                    rho_h = ZERO
+                    if FOURTAKAS:
+                        # hydrostatic part of rho_j - rho_i, linearised: -rho0 (g . x_ij) / c0^2
+                        rho_h = -hyd * (gx * rx + gy * ry + gz * rz)
+                    drho += diffuse(rhoi, rhoj, r, r2, fgrad, volj, dcoef, eta2, rho_h)
+                if XSPH and fluid_j:
+                    cx = TWO * mj / (rhoi + rhoj) * wq
+                    xs -= cx * du; ys -= cx * dv; zs -= cx * dwz
+            return (drho, ax, ay, az, shep, xs, ys, zs)
+        return jit(body)
+
+    gather_fluid = make_gather(phys, make_body(True), jit)
+    gather_wall = make_gather(phys, make_body(False), jit)
+
+    def force_particle(i, posm, velr, kind, cellid, offset, gridn, prm, aux, acc):
+        fluid_i = kind[i] == FLUID_K
+        if REPULSIVE and not fluid_i:
+            # walls of a repulsive model are fixed and carry no SPH state
+            acc[i, U0] = ZERO; acc[i, U1] = ZERO; acc[i, U2] = ZERO; acc[i, U3] = ZERO
+            return
+        mi = posm[i, U3]
+        ui = velr[i, U0]; vi = velr[i, U1]; wi = velr[i, U2]; rhoi = velr[i, U3]
+        inv_rho0 = prm[P_INV_RHO0]; B = prm[P_B]
+        pri = pressure(rhoi, inv_rho0, B) / (rhoi * rhoi)
+        txx = ZERO; txy = ZERO; txz = ZERO; tyy = ZERO; tyz = ZERO; tzz = ZERO
+        if SPS:
+            ir = ONE / rhoi
+            txx = aux[i, T0] * ir; txy = aux[i, T1] * ir; txz = aux[i, T2] * ir
+            tyy = aux[i, T3] * ir; tyz = aux[i, T4] * ir; tzz = aux[i, T5] * ir
+        gx = ZERO; gy = ZERO; gz = ZERO
+        if FOURTAKAS:
+            gx = prm[P_GX]; gy = prm[P_GY]; gz = prm[P_GZ]
+        ctx = (ui, vi, wi, rhoi, pri, mi, prm[P_INV_H], prm[P_GNORM], prm[P_WNORM],
+               inv_rho0, B, prm[P_C0], prm[P_H], prm[P_ALPHA], prm[P_BETA], prm[P_ETA2], prm[P_DHC0],
+               prm[P_TWO_MU], prm[P_HYD], gx, gy, gz, prm[P_WALL_K], prm[P_WALL_R],
+               txx, txy, txz, tyy, tyz, tzz)
+        zero8 = (ZERO, ZERO, ZERO, ZERO, ZERO, ZERO, ZERO, ZERO)
+        if fluid_i:
+            drho, ax, ay, az, shep, xs, ys, zs = gather_fluid(
+                i, posm, velr, kind, aux, cellid, offset, gridn, prm, ctx, zero8)
+        else:
+            drho, ax, ay, az, shep, xs, ys, zs = gather_wall(
+                i, posm, velr, kind, aux, cellid, offset, gridn, prm, ctx, zero8)
         if fluid_i:
             if SHEPARD:
                 shep += mi / rhoi * prm[P_WSELF]
                 inv = ONE / shep
                 drho *= inv; ax *= inv; ay *= inv; az *= inv
             ax += prm[P_GX]; ay += prm[P_GY]; az += prm[P_GZ]
+            if XSPH:
+                eps = prm[P_XSPH]
+                aux[i, X0] = eps * xs; aux[i, X1] = eps * ys; aux[i, X2] = eps * zs
         else:
             ax = ZERO; ay = ZERO; az = ZERO
+            if XSPH:
+                aux[i, X0] = ZERO; aux[i, X1] = ZERO; aux[i, X2] = ZERO
         acc[i, U0] = ax; acc[i, U1] = ay; acc[i, U2] = az; acc[i, U3] = drho
 
     return jit(force_particle)
 
 
+def make_strain_particle(phys, jit=_plain):
+    """SPS pass before the forces: the velocity gradient of particle i, then its stress tau/rho
+    (Dalrymple & Rogers 2006) into aux[i, tau ...]. grad v_i = -sum_j V_j (v_i - v_j) (x) grad_i W."""
+    F = phys.float_type
+    ZERO = F(0.0)
+    U0 = np.uint32(0); U1 = np.uint32(1); U2 = np.uint32(2); U3 = np.uint32(3)
+    T0 = np.uint32(aux_layout(phys)["tau"])
+    FLUID_K = np.uint8(FLUID)
+    REPULSIVE = phys.boundary in ("lennard_jones", "monaghan_kajtar")
+    w, dw = make_kernel(phys.kernel, F, jit)
+    stress = make_sps_stress(F, jit)
+
+    def body(ctx, j, rx, ry, rz, r2, posm, velr, kind, aux, acc):
+        ui, vi, wi, inv_h, gnorm = ctx
+        if REPULSIVE:
+            if kind[j] != FLUID_K:
+                return acc
+        r = math.sqrt(r2)
+        c = -posm[j, U3] / velr[j, U3] * gnorm * dw(r * inv_h) / r
+        du = c * (ui - velr[j, U0]); dv = c * (vi - velr[j, U1]); dwz = c * (wi - velr[j, U2])
+        a0, a1, a2, a3, a4, a5, a6, a7, a8 = acc
+        return (a0 + du * rx, a1 + du * ry, a2 + du * rz, a3 + dv * rx, a4 + dv * ry, a5 + dv * rz,
+                a6 + dwz * rx, a7 + dwz * ry, a8 + dwz * rz)
+
+    gather = make_gather(phys, jit(body), jit)
+
+    def strain_particle(i, posm, velr, kind, cellid, offset, gridn, prm, aux):
+        if kind[i] != FLUID_K:
+            aux[i, T0] = ZERO; aux[i, np.uint32(T0 + U1)] = ZERO; aux[i, np.uint32(T0 + U2)] = ZERO
+            aux[i, np.uint32(T0 + U3)] = ZERO; aux[i, np.uint32(T0 + np.uint32(4))] = ZERO
+            aux[i, np.uint32(T0 + np.uint32(5))] = ZERO
+            return
+        ctx = (velr[i, U0], velr[i, U1], velr[i, U2], prm[P_INV_H], prm[P_GNORM])
+        g = gather(i, posm, velr, kind, aux, cellid, offset, gridn, prm, ctx,
+                   (ZERO, ZERO, ZERO, ZERO, ZERO, ZERO, ZERO, ZERO, ZERO))
+        t = stress(g[0], g[1], g[2], g[3], g[4], g[5], g[6], g[7], g[8], prm[P_SMAG], prm[P_BLIN])
+        aux[i, T0] = t[0]; aux[i, np.uint32(T0 + U1)] = t[1]; aux[i, np.uint32(T0 + U2)] = t[2]
+        aux[i, np.uint32(T0 + U3)] = t[3]; aux[i, np.uint32(T0 + np.uint32(4))] = t[4]
+        aux[i, np.uint32(T0 + np.uint32(5))] = t[5]
+
+    return jit(strain_particle)
+
+
+def make_shepard_density(phys, jit=_plain):
+    """Shepard density re-initialisation of fluid particle i into rho_out[i]:
+    rho_i = sum_j m_j W_ij / sum_j (m_j / rho_j) W_ij, i itself included (walls copy their rho)."""
+    F = phys.float_type
+    ZERO = F(0.0)
+    U3 = np.uint32(3)
+    FLUID_K = np.uint8(FLUID)
+    REPULSIVE = phys.boundary in ("lennard_jones", "monaghan_kajtar")
+    w, dw = make_kernel(phys.kernel, F, jit)
+
+    def body(ctx, j, rx, ry, rz, r2, posm, velr, kind, aux, acc):
+        inv_h, wnorm = ctx
+        if REPULSIVE:
+            if kind[j] != FLUID_K:
+                return acc
+        mw = posm[j, U3] * wnorm * w(math.sqrt(r2) * inv_h)
+        return (acc[0] + mw, acc[1] + mw / velr[j, U3])
+
+    gather = make_gather(phys, jit(body), jit)
+
+    def shepard_density(i, posm, velr, kind, cellid, offset, gridn, prm, aux, rho_out):
+        rhoi = velr[i, U3]
+        if kind[i] != FLUID_K:
+            rho_out[i] = rhoi
+            return
+        s = gather(i, posm, velr, kind, aux, cellid, offset, gridn, prm, (prm[P_INV_H], prm[P_WNORM]),
+                   (ZERO, ZERO))
+        mw = posm[i, U3] * prm[P_WSELF]
+        rho_out[i] = (s[0] + mw) / (s[1] + mw / rhoi)
+
+    return jit(shepard_density)
+
+
+def make_set_density(phys, jit=_plain):
+    U3 = np.uint32(3)
+
+    def set_density(i, velr, rho):
+        velr[i, U3] = rho[i]
+
+    return jit(set_density)
+
+
+def make_xsph_shift(phys, jit=_plain):
+    """Moves fluid particle i by dt times its XSPH correction (from the last force pass)."""
+    U0 = np.uint32(0); U1 = np.uint32(1); U2 = np.uint32(2)
+    X0 = np.uint32(aux_layout(phys)["xsph"])
+    X1 = np.uint32(X0 + 1); X2 = np.uint32(X0 + 2)
+    FLUID_K = np.uint8(FLUID)
+
+    def xsph_shift(i, posm, kind, aux, dt):
+        if kind[i] == FLUID_K:
+            posm[i, U0] += dt * aux[i, X0]
+            posm[i, U1] += dt * aux[i, X1]
+            posm[i, U2] += dt * aux[i, X2]
+
+    return jit(xsph_shift)
+
+
 def make_cell_of(phys, jit=_plain):
     """Cell index of particle i (x fastest), clamped into the grid: a particle outside the
-    domain box is caught by the health check at the end of the step that moved it there."""
+    domain box is caught by the health check at the end of the step that moved it there.
+    Along a periodic axis a particle that left the box re-enters on the other side: its
+    position is wrapped here, at the start of each step, before the cell sort."""
     U0 = np.uint32(0); U1 = np.uint32(1); U2 = np.uint32(2)
     THREE_D = phys.dim == 3
+    PX = bool(phys.periodic_x)
+    PY = bool(phys.periodic_y)
     I0 = np.int32(0); I1 = np.int32(1)
 
     def cell_coordinate(f, n):
@@ -152,8 +419,21 @@ def make_cell_of(phys, jit=_plain):
 
     cell_coordinate = jit(cell_coordinate)
 
+    def wrap(x, lo, hi):
+        if x >= hi:
+            return x - (hi - lo)
+        if x < lo:
+            return x + (hi - lo)
+        return x
+
+    wrap = jit(wrap)
+
     def cell_of(i, posm, gridf, gridn, cellid):
         nx = np.int32(gridn[U0]); ny = np.int32(gridn[U1]); nz = np.int32(gridn[U2])
+        if PX:
+            posm[i, U0] = wrap(posm[i, U0], gridf[0], gridf[6])
+        if PY:
+            posm[i, U1] = wrap(posm[i, U1], gridf[1], gridf[7])
         fx = (posm[i, U0] - gridf[0]) * gridf[3]
         fy = (posm[i, U1] - gridf[1]) * gridf[4]
         cx = cell_coordinate(fx, nx)
@@ -180,6 +460,8 @@ def make_particle_stats(phys, jit=_plain):
     U0 = np.uint32(0); U1 = np.uint32(1); U2 = np.uint32(2); U3 = np.uint32(3)
     FLUID_K = np.uint8(FLUID)
     THREE_D = phys.dim == 3
+    PX = bool(phys.periodic_x)
+    PY = bool(phys.periodic_y)
     STATE = np.uint8(PROBLEM_STATE); OUTSIDE = np.uint8(PROBLEM_OUTSIDE); RATES = np.uint8(PROBLEM_RATES)
 
     def particle_stats(i, posm, velr, acc, kind, gridf):
@@ -189,7 +471,9 @@ def make_particle_stats(phys, jit=_plain):
         problem = np.uint8(0)
         if not math.isfinite(x + y + z + posm[i, U3] + u + v + w_ + rho) or not rho > ZERO:
             problem = STATE
-        elif not (x >= gridf[0] and x <= gridf[6] and y >= gridf[1] and y <= gridf[7]):
+        elif not PX and not (x >= gridf[0] and x <= gridf[6]):
+            problem = OUTSIDE
+        elif not PY and not (y >= gridf[1] and y <= gridf[7]):
             problem = OUTSIDE
         elif THREE_D and not (z >= gridf[2] and z <= gridf[8]):
             problem = OUTSIDE
@@ -206,21 +490,44 @@ def make_particle_stats(phys, jit=_plain):
 
 def make_params(case, phys) -> np.ndarray:
     """The run-time parameter array for `make_force_particle` (in the run's float type)."""
+    from .physics.boundaries import wall_force_defaults
+    from .physics.diffusion import diffusion_coefficient
     from .physics.eos import tait_B
     from .physics.kernels import norms, make_kernel as _mk
 
     h = case.h
+    p = case.physics
+    dp = case.sph.dp
     wnorm, gnorm = norms(phys.kernel, phys.dim, h)
     c0 = case.c0
     g = list(case.gravity) + [0.0] * (3 - phys.dim)
     w0 = _mk(phys.kernel, float)[0](0.0)
+    laminar = phys.viscosity in ("laminar", "sps")
+    sps = phys.viscosity == "sps"
+    wall_k, wall_r = 0.0, dp
+    if phys.boundary in ("lennard_jones", "monaghan_kajtar"):
+        gv = max(-case.gravity[case.vertical], 0.0) or math.sqrt(sum(x * x for x in case.gravity))
+        wall_k, wall_r = wall_force_defaults(phys.boundary, gv, case.fluid_height, dp)
+        if p.wall_strength != "auto":
+            wall_k = p.wall_strength
+        if p.wall_range != "auto":
+            wall_r = p.wall_range
+    lengths = [0.0, 0.0]
+    for a, on in enumerate((phys.periodic_x, phys.periodic_y)):
+        if on:
+            lengths[a] = case.domain.hi[a] - case.domain.lo[a]
     values = dict(
         h=h, inv_h=1.0 / h, wnorm=wnorm, gnorm=gnorm, support2=(2.0 * h) ** 2, eps2=(1e-6 * h) ** 2,
-        inv_rho0=1.0 / case.physics.rho0, B=tait_B(case.physics.rho0, c0, case.physics.gamma), c0=c0,
-        alpha=case.physics.alpha if phys.viscosity == "artificial" else 0.0,
-        beta=case.physics.beta if phys.viscosity == "artificial" else 0.0,
+        inv_rho0=1.0 / p.rho0, B=tait_B(p.rho0, c0, p.gamma), c0=c0,
+        alpha=p.alpha if phys.viscosity == "artificial" else 0.0,
+        beta=p.beta if phys.viscosity == "artificial" else 0.0,
         eta2=0.01 * h * h,
-        delta_h_c0=case.physics.delta * h * c0 if phys.diffusion != "none" else 0.0,
-        gx=g[0], gy=g[1], gz=g[2], rho0=case.physics.rho0, wself=wnorm * w0,
+        delta_h_c0=diffusion_coefficient(phys.diffusion, p.delta, h, c0),
+        gx=g[0], gy=g[1], gz=g[2], rho0=p.rho0, wself=wnorm * w0,
+        two_mu=2.0 * p.rho0 * case.nu if laminar else 0.0,
+        smag=(p.sps_smagorinsky * dp) ** 2 if sps else 0.0,
+        blin=2.0 / 3.0 * p.sps_blin * dp * dp if sps else 0.0,
+        hyd=p.rho0 / (c0 * c0), wall_k=wall_k, wall_r=wall_r,
+        xsph_eps=p.xsph, lx=lengths[0], ly=lengths[1],
     )
     return np.array([values[k] for k in PARAM_NAMES], dtype=phys.float_type)

@@ -71,6 +71,7 @@ class Simulation:
         t0 = time.perf_counter()
         self.kernels = self.backend.kernels(self.phys)
         self.ws = self.kernels.workspace(self.scene.state, self.grid, self.prm)
+        self.ws.reinit_every = case.physics.reinit_every
         self.setup_wall = time.perf_counter() - t0
         self.integrator = make_integrator(case.time.integrator)
         self.t = 0.0
@@ -121,8 +122,10 @@ class Simulation:
             limits["skin"] = 0.5 * self.skin / vmax
         if self.case.time.dt_max is not None:
             limits["dt_max"] = self.case.time.dt_max
+        if self.phys.laminar:
+            limits["viscous"] = 0.125 * self.h * self.h / self.case.nu
         which = min(limits, key=limits.get)
-        self.stats.limits[which] += 1
+        self.stats.limits[which] = self.stats.limits.get(which, 0) + 1
         dt = limits[which]
         remaining = self.case.time.t_end - self.t
         if 0 < remaining < dt:
@@ -200,6 +203,7 @@ class Simulation:
         """One time step; returns dt."""
         t0 = time.perf_counter()
         dt = self.integrator.step(self)
+        self.kernels.models.after_step(self.ws, dt, self.step + 1)  # XSPH, density re-initialisation
         self.t += dt
         self.step += 1
         wall = time.perf_counter() - t0

@@ -1,9 +1,9 @@
 """`Physics`: the frozen record of model choices a scene needs (the key of the kernel cache).
 
 Only choices live here (kernel, viscosity, diffusion, boundary model, Shepard, dim, precision,
-the EOS exponent that decides how the power is computed); numbers that change from case to case
-(h, c0, rho0, alpha, ...) travel in a small parameter array, so that one compiled kernel serves
-every case with the same choices.
+the EOS exponent that decides how the power is computed, density re-initialisation, XSPH,
+periodic axes); numbers that change from case to case (h, c0, rho0, alpha, nu, ...) travel in a
+small parameter array, so that one compiled kernel serves every case with the same choices.
 """
 
 from __future__ import annotations
@@ -18,24 +18,43 @@ class Physics:
     dim: int = 2
     precision: str = "double"
     kernel: str = "wendland_c2"
-    viscosity: str = "artificial"
-    diffusion: str = "none"
+    viscosity: str = "artificial"      # artificial | laminar | sps | none
+    diffusion: str = "none"            # none | molteni | ferrari | fourtakas
     shepard: bool = False
-    boundary: str = "dynamic"
+    boundary: str = "dynamic"          # dynamic | lennard_jones | monaghan_kajtar
     gamma: float = 7.0
+    wall_slip: str = "no_slip"         # no_slip | free_slip: viscous coupling with wall particles
+    density_reinit: str = "none"       # none | shepard (a pass every N steps)
+    xsph: bool = False                 # XSPH velocity correction of the positions
+    periodic_x: bool = False
+    periodic_y: bool = False
 
     @property
     def float_type(self):
         return np.float32 if self.precision == "single" else np.float64
 
+    @property
+    def laminar(self) -> bool:
+        return self.viscosity in ("laminar", "sps")
+
+    @property
+    def repulsive_walls(self) -> bool:
+        return self.boundary in ("lennard_jones", "monaghan_kajtar")
+
     def describe(self) -> str:
+        periodic = "".join(a for a, on in (("x", self.periodic_x), ("y", self.periodic_y)) if on)
         return (f"{self.dim}D {self.precision}, kernel {self.kernel}, viscosity {self.viscosity}, "
                 f"diffusion {self.diffusion}, shepard {'on' if self.shepard else 'off'}, "
-                f"boundary {self.boundary}, Tait gamma {self.gamma:g}")
+                f"boundary {self.boundary} ({self.wall_slip.replace('_', '-')}), Tait gamma {self.gamma:g}, "
+                f"density re-init {self.density_reinit}, xsph {'on' if self.xsph else 'off'}, "
+                f"periodic {periodic or 'none'}")
 
     @classmethod
     def from_case(cls, case) -> "Physics":
         p = case.physics
+        periodic = set(case.domain.periodic)
         return cls(dim=case.domain.dim, precision=p.precision, kernel=case.sph.kernel,
                    viscosity=p.viscosity, diffusion=p.diffusion, shepard=p.shepard,
-                   boundary=p.boundary, gamma=float(p.gamma))
+                   boundary=p.boundary, gamma=float(p.gamma), wall_slip=p.wall_slip,
+                   density_reinit=p.density_reinit, xsph=p.xsph > 0,
+                   periodic_x="x" in periodic, periodic_y="y" in periodic)

@@ -33,7 +33,7 @@ def build_scene(case) -> Scene:
     v = d - 1
     dp = case.sph.dp
     rho0 = case.physics.rho0
-    g = float(np.linalg.norm(case.gravity))
+    g = max(-float(case.gravity[v]), 0.0)  # the vertical component sets the hydrostatic density
     c0 = case.c0
     gamma = case.physics.gamma
 
