@@ -75,7 +75,8 @@ class KernelsBase:
     # the passes ---------------------------------------------------------------------------
     def forces(self, ws, posm, velr, acc):
         self.models.before_forces(ws, posm, velr)
-        self.launch_forces(ws.n, posm, velr, ws.state.kind, ws.cellid, ws.offset, ws.gridn, ws.prm, ws.aux, acc)
+        self.launch_forces(ws.n, posm, velr, ws.state.kind, ws.cellid, ws.offset, ws.gridn, ws.prm,
+                           *self.models.force_arrays(ws), acc)
 
     def predict(self, ws, dt):
         s = ws.state

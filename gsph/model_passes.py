@@ -32,12 +32,24 @@ class ModelPasses:
             self.launch_set_density = b.launcher(pairs.make_set_density(phys, jit))
             self.compiled += ["shepard_density", "set_density"]
 
-    def workspace(self, ws, reinit_every=1):
+    def workspace(self, ws):
         b = self.backend
         ws.aux = b.zeros((ws.n, self.layout["width"]), self.F)
-        ws.reinit_every = int(reinit_every)
+        ws.reinit_every = 1
+        ws.wgeo = b.zeros((1, 4), self.F)
         if self.reinit:
             ws.rho_buf = b.empty((ws.n,), self.F)
+
+    def setup(self, ws, case, scene):
+        """What the models take from the case: the re-initialisation interval and, for the
+        no-slip laminar walls, each wall particle's normal and depth (by particle id)."""
+        ws.reinit_every = int(case.physics.reinit_every)
+        if pairs.uses_wall_geometry(self.phys):
+            ws.wgeo = self.backend.to_device(wall_geometry(case, scene.state).astype(self.F))
+
+    def force_arrays(self, ws):
+        """The model arrays the force pass reads after `prm`: aux, particle ids, wall geometry."""
+        return ws.aux, ws.state.pid, ws.wgeo
 
     def before_forces(self, ws, posm, velr):
         if self.sps:
@@ -53,3 +65,65 @@ class ModelPasses:
             self.launch_shepard(ws.n, s.posm, s.velr, s.kind, ws.cellid, ws.offset, ws.gridn, ws.prm,
                                 ws.aux, ws.rho_buf)
             self.launch_set_density(ws.n, s.velr, ws.rho_buf)
+
+
+def wall_geometry(case, state) -> np.ndarray:
+    """(n, 4) by particle id: for each wall particle the unit normal of the wall surface nearest
+    to it, pointing into the fluid, and its depth below that surface (the surface lies half a
+    spacing outside the outer fluid layer). Tank walls lie outside the tank's inner box; a solid
+    box's particles inside the box. Fluid rows are zero."""
+    from .scene.lattice import rotation
+
+    d = case.domain.dim
+    n = state.posm.shape[0]
+    out = np.zeros((n, 4))
+    pos = state.posm[:, :d].astype(np.float64)
+    walls = np.flatnonzero(state.kind != 0)
+    done = np.zeros(n, bool)
+    if case.tank is not None:
+        lo, hi = np.asarray(case.tank.lo, float), np.asarray(case.tank.hi, float)
+        for k in walls:
+            x = pos[k]
+            near = np.clip(x, lo, hi)
+            v = near - x
+            dist = np.linalg.norm(v)
+            if dist > 0:
+                out[k, :d] = v / dist
+                out[k, 3] = dist
+                done[k] = True
+    fluid = pos[state.kind == 0]
+    reach = 2.0 * case.h
+    for solid in case.solids:
+        R = rotation(d, solid.rotate_deg)
+        center = np.asarray(solid.center, float)
+        half = np.asarray(solid.size, float) / 2.0
+        # faces with fluid within the support outside them (a plate's ends at a periodic face,
+        # or faces against another solid, are not walls of the fluid)
+        fl = (fluid - center) @ R
+        exposed = []
+        for a in range(d):
+            others = np.all(np.abs(np.delete(fl, a, axis=1)) <= np.delete(half, a) + reach, axis=1)
+            for sgn in (1.0, -1.0):
+                outside = (sgn * fl[:, a] > half[a]) & (sgn * fl[:, a] <= half[a] + reach)
+                if np.any(outside & others):
+                    exposed.append((a, sgn))
+        for k in walls:
+            if done[k]:
+                continue
+            local = (pos[k] - center) @ R
+            if not np.all(np.abs(local) <= half + 1e-9):
+                continue
+            done[k] = True
+            if not exposed:
+                continue
+            gaps = [half[a] - sgn * local[a] for a, sgn in exposed]
+            m = int(np.argmin(gaps))
+            a, sgn = exposed[m]
+            normal = np.zeros(d)
+            normal[a] = sgn
+            out[k, :d] = R @ normal
+            out[k, 3] = gaps[m]
+    order = np.asarray(state.pid, np.int64)
+    res = np.zeros_like(out)
+    res[order] = out
+    return res

@@ -58,9 +58,16 @@ def aux_layout(phys):
     return {"tau": tau, "xsph": xsph, "width": width}
 
 
+def uses_wall_geometry(phys) -> bool:
+    """No-slip laminar viscosity with dynamic boundaries: Morris et al.'s (1997) extrapolated
+    wall velocity, which needs each wall particle's normal and depth (`wgeo`, by particle id)."""
+    return phys.viscosity in ("laminar", "sps") and phys.boundary == "dynamic" and phys.wall_slip == "no_slip"
+
+
 def make_gather(phys, body, jit=_plain):
     """The neighbour loop, written once for every pass: calls
-    ``acc = body(ctx, j, rx, ry, rz, r2, posm, velr, kind, aux, acc)`` for each neighbour j of
+    ``acc = body(ctx, j, rx, ry, rz, r2, posm, velr, kind, aux, acc)`` (aux: whatever the pass
+    passes through, an array or a tuple of arrays) for each neighbour j of
     particle i inside the support (i itself excluded), with (rx, ry, rz) = x_i - x_j taken as
     the minimum image across periodic faces, and returns the accumulated tuple `acc`.
 
@@ -163,6 +170,8 @@ def make_force_particle(phys, jit=_plain):
     REPULSIVE = phys.boundary in ("lennard_jones", "monaghan_kajtar")
     NO_SLIP = phys.wall_slip == "no_slip"
     XSPH = bool(phys.xsph)
+    MORRIS = uses_wall_geometry(phys)
+    BETA_MAX = F(6.0)  # Morris et al. cap 1.5 for one wall layer; the DBC layers fill the support: up to 1 + 2.5 / 0.5
     lay = aux_layout(phys)
     T0 = np.uint32(lay["tau"]); X0 = np.uint32(lay["xsph"])
     T1 = np.uint32(T0 + 1); T2 = np.uint32(T0 + 2); T3 = np.uint32(T0 + 3); T4 = np.uint32(T0 + 4)
@@ -178,7 +187,8 @@ def make_force_particle(phys, jit=_plain):
     def make_body(fluid_i):
         # fluid_i is a compile-time constant: the loop of a wall particle (dynamic boundaries: its
         # continuity sum over fluid neighbours) is compiled apart from the loop of a fluid particle
-        def body(ctx, j, rx, ry, rz, r2, posm, velr, kind, aux, acc):
+        def body(ctx, j, rx, ry, rz, r2, posm, velr, kind, arrays, acc):
+            aux, pid, wgeo = arrays
             (ui, vi, wi, rhoi, pri, mi, inv_h, gnorm, wnorm, inv_rho0, B, c0, h, alpha, beta,
              eta2, dcoef, two_mu, hyd, gx, gy, gz, wall_k, wall_r, txx, txy, txz, tyy, tyz, tzz) = ctx
             drho, ax, ay, az, shep, xs, ys, zs = acc
@@ -225,6 +235,18 @@ def make_force_particle(phys, jit=_plain):
                 if LAMINAR:
                     if fluid_j or NO_SLIP:
                         k = laminar(r2, fgrad, mj, rhoi, rhoj, two_mu, eta2)
+                        if MORRIS and not fluid_j:
+                            # the wall velocity extrapolated through the wall (Morris et al. 1997):
+                            # v_ij = beta (v_i - v_wall), beta = min(1.5, 1 + d_wall / d_fluid)
+                            pj = np.uint32(pid[j])
+                            d_b = wgeo[pj, U3]
+                            d_a = wgeo[pj, U0] * rx + wgeo[pj, U1] * ry + wgeo[pj, U2] * rz - d_b
+                            beta = ONE
+                            if d_b > ZERO:
+                                beta = BETA_MAX
+                                if d_a > d_b / (BETA_MAX - ONE):
+                                    beta = ONE + d_b / d_a
+                            k *= beta
                         ax += k * du; ay += k * dv; az += k * dwz
                 if SPS:
                     # sum_j m_j (tau_i/rho_i^2 + tau_j/rho_j^2) . grad_i W, tau/rho stored per particle
@@ -250,7 +272,7 @@ def make_force_particle(phys, jit=_plain):
     gather_fluid = make_gather(phys, make_body(True), jit)
     gather_wall = make_gather(phys, make_body(False), jit)
 
-    def force_particle(i, posm, velr, kind, cellid, offset, gridn, prm, aux, acc):
+    def force_particle(i, posm, velr, kind, cellid, offset, gridn, prm, aux, pid, wgeo, acc):
         fluid_i = kind[i] == FLUID_K
         if REPULSIVE and not fluid_i:
             # walls of a repulsive model are fixed and carry no SPH state
@@ -275,10 +297,10 @@ def make_force_particle(phys, jit=_plain):
         zero8 = (ZERO, ZERO, ZERO, ZERO, ZERO, ZERO, ZERO, ZERO)
         if fluid_i:
             drho, ax, ay, az, shep, xs, ys, zs = gather_fluid(
-                i, posm, velr, kind, aux, cellid, offset, gridn, prm, ctx, zero8)
+                i, posm, velr, kind, (aux, pid, wgeo), cellid, offset, gridn, prm, ctx, zero8)
         else:
             drho, ax, ay, az, shep, xs, ys, zs = gather_wall(
-                i, posm, velr, kind, aux, cellid, offset, gridn, prm, ctx, zero8)
+                i, posm, velr, kind, (aux, pid, wgeo), cellid, offset, gridn, prm, ctx, zero8)
         if fluid_i:
             if SHEPARD:
                 shep += mi / rhoi * prm[P_WSELF]

@@ -71,7 +71,7 @@ class Simulation:
         t0 = time.perf_counter()
         self.kernels = self.backend.kernels(self.phys)
         self.ws = self.kernels.workspace(self.scene.state, self.grid, self.prm)
-        self.ws.reinit_every = case.physics.reinit_every
+        self.kernels.models.setup(self.ws, case, self.scene)
         self.setup_wall = time.perf_counter() - t0
         self.integrator = make_integrator(case.time.integrator)
         self.t = 0.0
