@@ -107,7 +107,9 @@ class Simulation:
     def sort(self):
         """Sort by cell when the skin requires it; afterwards ws.spare holds the state as it was
         at that sort: the last good state, saved if a later step fails."""
+        # (every step under MPI and with periodic axes: the halo and the wrap happen there)
         due = (self.sorted_at is None or self.comm is not None or self.skin <= 0
+               or self.phys.periodic_x or self.phys.periodic_y
                or self.drift + 1.5 * self.step_move > 0.5 * self.skin)
         if due:
             self.kernels.sort(self.ws)
