@@ -31,7 +31,7 @@ _NAMES = {v: k for k, v in _CODES.items()}
 
 PHASES = ("neighbours", "forces", "integration", "output", "checkpoint")
 _PHASE_OF = {"sort": "neighbours", "forces": "forces", "predict": "integration", "correct": "integration",
-             "kick_drift": "integration", "kick": "integration", "stats": "integration"}
+             "correct_symplectic": "integration", "stats": "integration"}
 
 
 def exit_code(reason) -> int:
