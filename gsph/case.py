@@ -118,6 +118,13 @@ class Run(_Model):
     backend: Literal["auto", "cpu", "cuda"] = Field("auto", description="Compute backend; 'auto' picks CUDA when a GPU is present.")
 
 
+class Decomp(_Model):
+    balance_every: Annotated[int, Field(ge=0)] = Field(20, description="MPI runs: steps between load-balance checks of the slabs along x (0: the initial slabs stay).")
+    max_imbalance: Annotated[float, Field(gt=0, le=10)] = Field(0.1, description="MPI runs: move the slab bounds when max/mean particles per rank exceeds 1 + this.")
+    capacity_factor: Annotated[float, Field(ge=1, le=10)] = Field(1.5, description="MPI runs: particle buffers hold this times the particles a rank has (they grow when full, particles are never dropped).")
+    cuda_aware: bool = Field(False, description="MPI runs on GPUs: pass device buffers to MPI (needs a CUDA-aware MPI); false: stage halos through the host.")
+
+
 class Case(_Model):
     """A whole case. `schema_version` must match the version gsph understands."""
 
@@ -132,6 +139,7 @@ class Case(_Model):
     physics: Physics = Field(default_factory=Physics)
     output: Output = Field(default_factory=Output)
     run: Run = Field(default_factory=Run)
+    decomp: Decomp = Field(default_factory=Decomp, description="MPI slab decomposition along x (used only under mpirun/srun).")
 
     @model_validator(mode="after")
     def _check_geometry(self) -> "Case":

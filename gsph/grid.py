@@ -15,6 +15,10 @@ class Grid:
     dim: int
     ncell: tuple       # cells per axis (3 entries; 1 on unused axes)
     cell: tuple        # cell size per axis
+    # A slab of an MPI decomposition is a sub-grid of the global grid: the same origin, cell
+    # size and box (lo, hi), only the cell columns x0 .. x0 + ncell[0] - 1 of nx_global.
+    x0: int = 0
+    nx_global: int = 0  # 0: the grid is the whole grid (ncell[0])
 
     @classmethod
     def cover(cls, lo, hi, dim, min_cell) -> "Grid":
@@ -47,4 +51,14 @@ class Grid:
 
     @property
     def gridn(self) -> np.ndarray:
-        return np.array(self.ncell, np.uint32)
+        """(nx, ny, nz, x0, nx_global): the cells of this grid and where its columns lie in the
+        global grid (x0 = 0, nx_global = nx without a decomposition)."""
+        return np.array([*self.ncell, self.x0, self.nx_global or self.ncell[0]], np.uint32)
+
+    def slab(self, x0: int, nx: int) -> "Grid":
+        """The sub-grid of columns x0 .. x0 + nx - 1 of this (global) grid."""
+        from dataclasses import replace
+
+        nxg = self.nx_global or self.ncell[0]
+        assert self.x0 == 0 and 0 <= x0 and nx >= 1 and x0 + nx <= nxg, (x0, nx, nxg)
+        return replace(self, ncell=(nx, *self.ncell[1:]), x0=x0, nx_global=nxg)

@@ -6,6 +6,8 @@ symplectic (kick-drift-kick leapfrog, one force pass a step): half kick with the
     drift, rates at t + dt (kept for the next step's first kick), half kick.
 Both rebuild the cell lists at the start of each step; the cells are larger than the support by
 a skin, and the time step keeps every particle within half a skin of its cell during a step.
+Force passes and reductions go through the simulation (sim.forces, sim.reduce_stats): under MPI they
+refresh the halo copies first and reduce over all ranks.
 """
 
 from __future__ import annotations
@@ -21,13 +23,11 @@ class PredictorCorrector:
     def step(self, sim) -> float:
         k, ws = sim.kernels, sim.ws
         sim.sort()
-        k.forces(ws, ws.state.posm, ws.state.velr, ws.state.acc)
-        a2, v2, bad, problem = k.stats(ws)
-        if bad >= 0:
-            sim.fail(bad, problem, "rates at the start of the step")
+        sim.forces(ws.state.posm, ws.state.velr, ws.state.acc)
+        a2, v2 = sim.reduce_stats("rates at the start of the step")
         dt = sim.time_step(a2, v2)
         k.predict(ws, dt)
-        k.forces(ws, ws.posm_p, ws.velr_p, ws.acc_p)
+        sim.forces(ws.posm_p, ws.velr_p, ws.acc_p)
         k.correct(ws, dt)
         sim.check(acc=ws.acc_p)
         return dt
@@ -41,7 +41,7 @@ class Symplectic:
         k, ws = sim.kernels, sim.ws
         sim.check()
         sim.sort()
-        k.forces(ws, ws.state.posm, ws.state.velr, ws.state.acc)
+        sim.forces(ws.state.posm, ws.state.velr, ws.state.acc)
         self.a2, self.v2 = sim.check()
 
     def step(self, sim) -> float:
@@ -49,7 +49,7 @@ class Symplectic:
         sim.sort()
         dt = sim.time_step(self.a2, self.v2)
         k.kick_drift(ws, dt)
-        k.forces(ws, ws.state.posm, ws.state.velr, ws.state.acc)
+        sim.forces(ws.state.posm, ws.state.velr, ws.state.acc)
         k.kick(ws, dt)
         self.a2, self.v2 = sim.check()
         return dt

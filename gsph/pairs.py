@@ -136,8 +136,8 @@ def make_force_particle(phys, jit=_plain):
 
 
 def make_cell_of(phys, jit=_plain):
-    """Cell index of particle i (x fastest), clamped into the grid: a particle outside the
-    domain box is caught by the health check at the end of the step that moved it there."""
+    """Cell index of particle i (x fastest), clamped into the grid (a slab of the global grid
+    under MPI, see gsph.grid.Grid.slab): a particle outside the domain box is caught by the health check at the end of the step that moved it there."""
     U0 = np.uint32(0); U1 = np.uint32(1); U2 = np.uint32(2)
     THREE_D = phys.dim == 3
     I0 = np.int32(0); I1 = np.int32(1)
@@ -152,11 +152,16 @@ def make_cell_of(phys, jit=_plain):
 
     cell_coordinate = jit(cell_coordinate)
 
+    U3 = np.uint32(3); U4 = np.uint32(4)
+
     def cell_of(i, posm, gridf, gridn, cellid):
         nx = np.int32(gridn[U0]); ny = np.int32(gridn[U1]); nz = np.int32(gridn[U2])
         fx = (posm[i, U0] - gridf[0]) * gridf[3]
         fy = (posm[i, U1] - gridf[1]) * gridf[4]
-        cx = cell_coordinate(fx, nx)
+        # the column in the global grid, then in this slab of it (gridn[3] = first column,
+        # gridn[4] = columns of the global grid; 0 and nx without a decomposition)
+        cx = cell_coordinate(fx, np.int32(gridn[U4])) - np.int32(gridn[U3])
+        cx = np.int32(min(max(cx, I0), nx - I1))
         cy = cell_coordinate(fy, ny)
         cz = I0
         if THREE_D:

@@ -54,7 +54,7 @@ class RunStats:
 
 class Simulation:
     def __init__(self, case: Case, backend=None, out_dir: str | Path | None = None,
-                 write_output: bool = True, log=None):
+                 write_output: bool = True, log=None, comm=None):
         self.case = case
         self.phys = Physics.from_case(case)
         self.backend = backend if backend is not None else backends.select(case.run.backend)
@@ -68,16 +68,27 @@ class Simulation:
                                2.0 * self.h * (1.0 + case.sph.cell_skin))
         self.skin = self.grid.min_cell - 2.0 * self.h
         self.prm = make_params(case, self.phys)
+        # The communicator of a decomposed run (gsph.decomp); None: one rank owns everything.
+        self.comm = comm if comm is not None and comm.Get_size() > 1 else None
+        self.decomp = None
+        if self.comm is not None and self.comm.Get_rank() != 0:
+            self.log = lambda msg: None
         t0 = time.perf_counter()
         self.kernels = self.backend.kernels(self.phys)
-        self.ws = self.kernels.workspace(self.scene.state, self.grid, self.prm)
+        if self.comm is None:
+            self.ws = self.kernels.workspace(self.scene.state, self.grid, self.prm)
+        else:
+            from .decomp import Decomposition
+
+            self.decomp = Decomposition(self, self.comm, case.decomp)
+            self.ws = self.decomp.ws
         self.setup_wall = time.perf_counter() - t0
         self.integrator = make_integrator(case.time.integrator)
         self.t = 0.0
         self.step = 0
         self.stats = RunStats()
-        # The communicator of a decomposed run (gsph.decomp); None: one rank owns everything.
-        self.comm = None
+        # Set (on any rank) to stop the run after the current step; the flag is global.
+        self.stop_requested = False
         # Callbacks: objects with start(sim), before_step(sim) (optional), after_step(sim) and
         # finish(sim), called in order (prescribed motions, output writers, diagnostics, stop
         # checks). The particle snapshots are the first.
@@ -89,8 +100,39 @@ class Simulation:
 
     # ------------------------------------------------------------------------ building blocks
     def sort(self):
-        """Sort by cell; afterwards ws.spare holds the state as it was: the last good state."""
-        self.kernels.sort(self.ws)
+        """Sort by cell; afterwards ws.spare holds the state as it was: the last good state.
+        Decomposed: migration and halo copies first (ws.spare[:n_owned] is then the last good
+        state of this rank), the owned mask and halo index lists after."""
+        if self.decomp is not None:
+            self.decomp.before_sort()
+            self.kernels.sort(self.ws)
+            self.decomp.after_sort()
+        else:
+            self.kernels.sort(self.ws)
+
+    def forces(self, posm, velr, acc):
+        """The force pass with the state (posm, velr); decomposed: the halo copies of these
+        arrays are refreshed from their owners first."""
+        if self.decomp is not None:
+            self.decomp.halo.refresh((posm, velr))
+        self.kernels.forces(self.ws, posm, velr, acc)
+
+    def reduce_stats(self, where: str, posm=None, velr=None, acc=None):
+        """(max |a|^2, max |v|^2) over the (owned, all ranks') fluid for the time step; a bad
+        particle anywhere stops the run on every rank (SimulationError, see fail)."""
+        if self.decomp is None:
+            a2, v2, bad, problem = self.kernels.stats(self.ws, posm=posm, velr=velr, acc=acc)
+            if bad >= 0:
+                self.fail(bad, problem, where, acc=acc)
+            return a2, v2
+        a2, v2, bad, problem = self.kernels.stats_masked(self.ws, self.ws.dd_owned, posm=posm, velr=velr, acc=acc)
+        key = _NO_PROBLEM
+        if bad >= 0:
+            key = float(problem * 2**40 + int(self.backend.to_host(self.ws.state.pid[bad:bad + 1])[0]))
+        red = self.allreduce(np.array([a2, v2, -key], np.float64), "max")
+        if -red[2] < _NO_PROBLEM:
+            self._fail_global(bad if key == -red[2] else -1, problem, where, acc)
+        return float(red[0]), float(red[1])
 
     # ------------------------------------------------------------- ranks (see gsph.decomp)
     @property
@@ -131,12 +173,31 @@ class Simulation:
 
     def check(self, acc=None):
         """Health check of the state after a step; returns (max |a|^2, max |v|^2)."""
-        a2, v2, bad, problem = self.kernels.stats(self.ws, acc=acc)
-        if bad >= 0:
-            self.fail(bad, problem, "end of step", acc=acc)
-        return a2, v2
+        return self.reduce_stats("end of step", acc=acc)
 
     def fail(self, index: int, problem: int, where: str, state=None, acc=None):
+        msg, pid, quantity = self._describe_failure(index, problem, where, state, acc)
+        ckpt = None
+        if self.write_output:
+            ckpt = self.save_last_good()
+            msg += f"; the last good state (step {self.step}, t = {self.t:.6g} s) is in {ckpt}"
+        raise SimulationError(msg, step=self.step + 1, particle=pid, quantity=quantity, checkpoint=ckpt)
+
+    def _fail_global(self, index: int, problem: int, where: str, acc=None):
+        """Every rank calls this at the same point: the rank of the failing particle (index >= 0)
+        describes it, all ranks save the last good state together and raise the same error."""
+        info = self._describe_failure(index, problem, where, None, acc) if index >= 0 else None
+        owner = self.allreduce(self.comm.Get_rank() if info is not None else self.comm.Get_size(), "min")
+        msg, pid, quantity = self.comm.bcast(info, root=owner)
+        if self.comm.Get_size() > 1:
+            msg += f" (on rank {owner} of {self.comm.Get_size()})"
+        ckpt = None
+        if self.write_output:
+            ckpt = self.save_last_good()
+            msg += f"; the last good state (step {self.step}, t = {self.t:.6g} s) is in {ckpt}"
+        raise SimulationError(msg, step=self.step + 1, particle=pid, quantity=quantity, checkpoint=ckpt)
+
+    def _describe_failure(self, index: int, problem: int, where: str, state=None, acc=None):
         state = self.ws.state if state is None else state
         host = {name: self.backend.to_host(getattr(state, name))[index] for name in ("posm", "velr", "acc", "pid", "kind")}
         if acc is not None:
@@ -162,19 +223,21 @@ class Simulation:
         kind = "fluid" if int(host["kind"]) == 0 else "boundary"
         msg = (f"unstable run stopped at step {self.step + 1} (t = {self.t:.6g} s, {where}): "
                f"{kind} particle {pid} {detail}")
-        ckpt = None
-        if self.write_output:
-            ckpt = self.save_last_good()
-            msg += f"; the last good state (step {self.step}, t = {self.t:.6g} s) is in {ckpt}"
-        raise SimulationError(msg, step=self.step + 1, particle=pid, quantity=quantity, checkpoint=ckpt)
+        return msg, pid, quantity
 
     def save_last_good(self) -> Path:
         """The spare buffers hold the state before the failed step (see Kernels.sort)."""
         from .io.checkpoint import write_checkpoint
         from .io.netcdf import write_particles
 
-        host = self.ws.spare.host_copy()
         ckpt = self.out_dir / "checkpoint" / "last_good.h5"
+        if self.decomp is not None:
+            # gathered on rank 0: one file, restartable on any number of ranks
+            host = self.decomp.gather_state(spare=True)
+            if host is None:
+                return ckpt
+        else:
+            host = self.ws.spare.host_copy()
         write_checkpoint(ckpt, host, t=self.t, step=self.step, case=self.case)
         write_particles(self.out_dir / "particles" / "particles_last_good.nc", host, self.t, self.case,
                         self.meta())
@@ -184,13 +247,23 @@ class Simulation:
     def meta(self) -> dict:
         return {"backend": self.backend.describe(), "physics": self.phys.describe(),
                 "c0": self.c0, "h": self.h, "n_fluid": self.scene.n_fluid, "n_wall": self.scene.n_wall,
-                "fluid_volume": self.scene.fluid_volume}
+                "fluid_volume": self.scene.fluid_volume,
+                "mpi_ranks": 1 if self.comm is None else self.comm.Get_size()}
 
     def host_state(self):
+        """The particles on the host. Decomposed: a collective call (every rank must make it);
+        the owned particles of all ranks gathered on rank 0, None on the other ranks."""
+        if self.decomp is not None:
+            return self.decomp.gather_state()
         return self.ws.state.host_copy()
 
+    @property
+    def n_particles(self) -> int:
+        """Particles of the whole run (over all ranks)."""
+        return self.decomp.n_total if self.decomp is not None else self.ws.n
+
     def _prepare_output_dir(self):
-        if not self.write_output:
+        if not self.write_output or not self.is_root:
             return
         self.out_dir.mkdir(parents=True, exist_ok=True)
         (self.out_dir / "case.resolved.toml").write_text(resolved_toml(self.case))
@@ -221,6 +294,12 @@ class Simulation:
                  f"h = {self.h:.4g} m, c0 = {self.c0:.4g} m/s, cells {'x'.join(map(str, self.grid.ncell[:c.domain.dim]))}")
         self.log(f"gsph: backend {self.backend.describe()}; compiled physics: {self.phys.describe()}; "
                  f"integrator {self.integrator.name} ({self.integrator.force_passes} force pass(es) per step)")
+        if self.decomp is not None:
+            from .decomp.comm import describe_rank
+
+            for line in self.comm.gather(describe_rank(self.comm, self.backend), root=0) or []:
+                self.log(f"gsph: {line}")
+            self.log(f"gsph: {self.decomp.describe()}")
         self.integrator.start(self)
         for cb in self.callbacks:
             cb.start(self)
@@ -235,6 +314,8 @@ class Simulation:
             dt = self.advance()
             for cb in self.callbacks:
                 cb.after_step(self)
+            if self.stop_now():
+                break
             now = time.perf_counter()
             if progress and c.output.progress_interval >= 0 and now - last_print >= c.output.progress_interval:
                 last_print = now
@@ -246,20 +327,29 @@ class Simulation:
         self.log(self.summary())
         return self.stats
 
+    def stop_now(self) -> bool:
+        """True on every rank when any rank set stop_requested (so all stop at the same step)."""
+        if self.comm is None:
+            return bool(self.stop_requested)
+        return bool(self.allreduce(int(bool(self.stop_requested)), "max"))
+
     def progress_line(self, dt: float) -> str:
         st = self.stats
         sps = st.steps_per_second()
-        n = self.ws.n
+        n = self.n_particles
         remaining = (self.case.time.t_end - self.t) / max(st.dt_sum / max(st.steps, 1), 1e-30)
         if self.case.time.max_steps is not None:
             remaining = min(remaining, self.case.time.max_steps - self.step)
         eta = remaining / sps if sps > 0 else math.inf
-        return (f"t = {self.t:.5f} / {self.case.time.t_end:g} s  dt = {dt:.3e} s  step {self.step}  "
+        line = (f"t = {self.t:.5f} / {self.case.time.t_end:g} s  dt = {dt:.3e} s  step {self.step}  "
                 f"{sps:.1f} steps/s  {sps * n:.3e} particle-steps/s  ETA {_hms(eta)}")
+        if self.decomp is not None:
+            line += f"  imbalance {self.decomp.imbalance:.1%}"
+        return line
 
     def summary(self) -> str:
         st = self.stats
-        n = self.ws.n
+        n = self.n_particles
         sps = st.steps_per_second()
         mean_dt = st.dt_sum / st.steps if st.steps else 0.0
         limits = ", ".join(f"{k} {v}" for k, v in st.limits.items() if v)
@@ -269,6 +359,9 @@ class Simulation:
                 f"{sps:.2f} steps/s, {sps * n:.4e} particle-steps/s")
 
 
+_NO_PROBLEM = float(2**60)  # the health-check key of a rank without a bad particle
+
+
 def _hms(seconds: float) -> str:
     if not math.isfinite(seconds):
         return "--:--:--"
@@ -276,7 +369,8 @@ def _hms(seconds: float) -> str:
     return f"{s // 3600}:{s % 3600 // 60:02d}:{s % 60:02d}"
 
 
-def run_case(case: Case, backend=None, out_dir=None, write_output=True, progress=True, log=None) -> Simulation:
-    sim = Simulation(case, backend=backend, out_dir=out_dir, write_output=write_output, log=log)
+def run_case(case: Case, backend=None, out_dir=None, write_output=True, progress=True, log=None,
+             comm=None) -> Simulation:
+    sim = Simulation(case, backend=backend, out_dir=out_dir, write_output=write_output, log=log, comm=comm)
     sim.run(progress=progress)
     return sim

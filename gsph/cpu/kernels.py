@@ -78,3 +78,19 @@ class CPUKernels(KernelsBase):
             k = int(np.argmin(key))
             return 0.0, 0.0, k, int(problem[k])
         return float(a2.max(initial=0.0)), float(v2.max(initial=0.0)), -1, 0
+
+    # -- MPI decomposition (gsph.decomp): the reductions over the particles a rank owns -----
+    def stats_masked(self, ws, mask, posm=None, velr=None, acc=None):
+        """`stats` over the particles with mask[i] != 0 only (the halo copies are left out)."""
+        s = ws.state
+        n = ws.n
+        a2 = np.empty(n, self.F); v2 = np.empty(n, self.F); problem = np.empty(n, np.uint8)
+        self._stats(s.posm if posm is None else posm, s.velr if velr is None else velr,
+                    s.acc if acc is None else acc, s.kind, ws.gridf, a2, v2, problem)
+        out = np.asarray(mask[:n]) == 0
+        a2[out] = 0; v2[out] = 0; problem[out] = 0
+        if problem.any():
+            key = np.where(problem > 0, problem.astype(np.int64) << 32, np.int64(1) << 40) + np.arange(n)
+            k = int(np.argmin(key))
+            return 0.0, 0.0, k, int(problem[k])
+        return float(a2.max(initial=0.0)), float(v2.max(initial=0.0)), -1, 0

@@ -164,6 +164,42 @@ def _make_stats_kernel(stats, F):
     return stats_kernel
 
 
+def _make_masked_stats_kernel(stats, F):
+    """The stats kernel over the particles with mask[i] != 0 (MPI: the halo copies left out)."""
+    ZERO = F(0.0)
+    BIG = np.int64(1) << np.int64(40)
+
+    @cuda.jit
+    def masked_stats_kernel(posm, velr, acc, kind, gridf, mask, problem, fres, ires):
+        sa = cuda.shared.array(STATS_THREADS, F)
+        sv = cuda.shared.array(STATS_THREADS, F)
+        sb = cuda.shared.array(STATS_THREADS, np.int64)
+        tid = cuda.threadIdx.x
+        i = cuda.grid(1)
+        a2 = ZERO; v2 = ZERO; bad = BIG
+        if i < posm.shape[0]:
+            if mask[i] != np.uint8(0):
+                a2, v2, pr = stats(np.uint32(i), posm, velr, acc, kind, gridf)
+                problem[i] = pr
+                if pr != np.uint8(0):
+                    bad = (np.int64(pr) << np.int64(32)) + np.int64(i)
+        sa[tid] = a2; sv[tid] = v2; sb[tid] = bad
+        s = STATS_THREADS // 2
+        while s > 0:
+            cuda.syncthreads()
+            if tid < s:
+                sa[tid] = max(sa[tid], sa[tid + s])
+                sv[tid] = max(sv[tid], sv[tid + s])
+                sb[tid] = min(sb[tid], sb[tid + s])
+            s //= 2
+        if tid == 0:
+            cuda.atomic.max(fres, 0, sa[0])
+            cuda.atomic.max(fres, 1, sv[0])
+            cuda.atomic.min(ires, 0, sb[0])
+
+    return masked_stats_kernel
+
+
 def _grid(n, tpb=256):
     return (max(n, 1) + tpb - 1) // tpb, tpb
 
@@ -209,6 +245,24 @@ class CUDAKernels(KernelsBase):
         self._stats_kernel[_grid(ws.n, STATS_THREADS)](
             s.posm if posm is None else posm, s.velr if velr is None else velr,
             s.acc if acc is None else acc, s.kind, ws.gridf, ws.problem, ws.fres, ws.ires)
+        f = ws.fres.copy_to_host()
+        key = int(ws.ires.copy_to_host()[0])
+        if key != 1 << 40:
+            k = key & 0xFFFFFFFF
+            return 0.0, 0.0, k, key >> 32
+        return float(f[0]), float(f[1]), -1, 0
+
+    # -- MPI decomposition (gsph.decomp): the reductions over the particles a rank owns -----
+    def stats_masked(self, ws, mask, posm=None, velr=None, acc=None):
+        """`stats` over the particles with mask[i] != 0 only (the halo copies are left out)."""
+        if getattr(self, "_masked_stats_kernel", None) is None:
+            self._masked_stats_kernel = _make_masked_stats_kernel(self.stats_fn, self.F)
+        s = ws.state
+        ws.fres.copy_to_device(ws.fres0)
+        ws.ires.copy_to_device(ws.ires0)
+        self._masked_stats_kernel[_grid(ws.n, STATS_THREADS)](
+            s.posm if posm is None else posm, s.velr if velr is None else velr,
+            s.acc if acc is None else acc, s.kind, ws.gridf, mask, ws.problem, ws.fres, ws.ires)
         f = ws.fres.copy_to_host()
         key = int(ws.ires.copy_to_host()[0])
         if key != 1 << 40:

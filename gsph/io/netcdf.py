@@ -153,7 +153,9 @@ class ParticleSnapshots:
 
     def _write(self, sim):
         path = sim.out_dir / "particles" / f"particles_{self.index:06d}.nc"
-        write_particles(path, sim.host_state(), sim.t, sim.case, sim.meta())
+        state = sim.host_state()  # under MPI: gathered on rank 0 (every rank calls), None elsewhere
+        if state is not None:
+            write_particles(path, state, sim.t, sim.case, sim.meta())
         self.index += 1
         self.last_t = sim.t
         if self.dt > 0:

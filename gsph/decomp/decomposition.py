@@ -1,0 +1,269 @@
+"""The decomposition of one run over the ranks of a communicator: slabs of whole cell columns
+along x (gsph.decomp.slabs), each rank owning the particles of its columns.
+
+Layout of a rank's particle arrays (views of capacity buffers): before the cell sort, the owned
+particles [0, n_owned), then the halo copies of the neighbours' edge columns; after the sort
+they are mixed in (cell, id) order, and ws.dd_owned marks the owned ones. The force pass and
+the updates run over all of them (a halo copy's own rates are never used: it is refreshed from
+its owner before every force pass and dropped before the next migration); the reductions (time
+step, health check) and the output count only the owned ones.
+
+Per step (Simulation.sort): global columns -> (every balance_every steps) load balance ->
+migration -> halo copies -> sort -> owned mask and halo index lists. The global particle count
+is checked every step and the total mass at every balance check.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import fields
+
+import numpy as np
+
+from ..state import ParticleState
+from .halo import Halo
+from .migrate import migrate
+from .ops import Ops
+from .slabs import balanced_bounds, imbalance, local_columns, rank_of_column, slab_counts
+
+
+def _ptr(a) -> int:
+    try:
+        return int(a.__array_interface__["data"][0])
+    except AttributeError:
+        return int(a.__cuda_array_interface__["data"][0])
+
+
+def _is_array(a) -> bool:
+    return hasattr(a, "shape") and hasattr(a, "dtype") and len(getattr(a, "shape", ())) >= 1
+
+
+class DecompositionError(RuntimeError):
+    """The decomposition's own checks failed (same on every rank: raised collectively)."""
+
+
+class Decomposition:
+    def __init__(self, sim, comm, options):
+        self.sim = sim
+        self.comm = comm
+        self.rank = comm.Get_rank()
+        self.size = comm.Get_size()
+        self.backend = sim.backend
+        self.kernels = sim.kernels
+        self.ops = Ops(sim.backend)
+        self.options = options
+        self.every = int(options.balance_every)
+        self.target = float(options.max_imbalance)
+        self.capacity_factor = float(options.capacity_factor)
+        self.cuda_aware = bool(options.cuda_aware) and self.backend.name == "cuda"
+        self.grid = sim.grid                      # the global grid
+        self.nxg = self.grid.ncell[0]
+        self.nrows = self.grid.ncell[1] * self.grid.ncell[2]
+        self.ncells_global = self.grid.ncells
+        self.fields = [f.name for f in fields(ParticleState)]
+        self.migrated = 0
+        self.rebalances = 0
+        self.sorted_once = False
+        F = sim.phys.float_type
+        self.F = F
+
+        st = sim.scene.state
+        self.n_total = st.n
+        self.mass_total = float(np.sum(np.asarray(st.posm[:, 3], np.float64)))
+        cols = self.host_columns(st.posm)
+        hist = np.bincount(cols, minlength=self.nxg)
+        self.bounds = balanced_bounds(hist, self.size)
+        self.imbalance = imbalance(slab_counts(hist, self.bounds))
+        mine = (cols >= self.bounds[self.rank]) & (cols < self.bounds[self.rank + 1])
+        local = ParticleState(**{k: np.ascontiguousarray(getattr(st, k)[mine]) for k in self.fields})
+        n = local.n
+        self.cap = self._capacity(n)
+        padded = ParticleState(**{k: _pad(getattr(local, k), self.cap) for k in self.fields})
+        ws = self.kernels.workspace(padded, self.grid, sim.prm)
+        b = self.backend
+        ws.dd_owned = b.zeros((self.cap,), np.uint8)
+        ws.dd_col = b.zeros((self.cap,), np.uint32)
+        ws.dd_code = b.zeros((self.cap,), np.uint32)
+        self.ws = ws
+        self._collect()
+        self.ops.put(ws.dd_owned, 0, np.ones(n, np.uint8))
+        self.gridn_global = b.to_device(np.array([self.nxg, 1, 1, 0, self.nxg], np.uint32))
+        self.identity = b.to_device(np.arange(self.nxg, dtype=np.int32))
+        self._set_bounds(self.bounds)
+        self._set_local_grid()
+        self.n_owned = n
+        self._rebind(n)
+        self.halo = Halo(self)
+        self.counts = np.array(comm.allgather(n), np.int64)
+        if int(self.counts.sum()) != self.n_total:
+            raise DecompositionError(f"the slabs hold {int(self.counts.sum())} particles of {self.n_total}")
+
+    # --------------------------------------------------------------------------- buffers
+    def _capacity(self, n: int) -> int:
+        cap = max(64, int(math.ceil(self.capacity_factor * n)))
+        while cap in (self.ncells_global, self.ncells_global + 1):
+            cap += 1
+        return cap
+
+    def _slots(self):
+        ws = self.ws
+        for name, val in list(vars(ws).items()):
+            if isinstance(val, ParticleState):
+                for f in self.fields:
+                    yield val, f, getattr(val, f)
+            elif _is_array(val):
+                yield ws, name, val
+
+    def _collect(self):
+        """Remember the capacity buffers behind the workspace arrays (by device pointer), so that
+        views of the live rows can be taken whatever the sort swapped."""
+        self.particle_bases, self.cell_bases = {}, {}
+        for _, _, a in self._slots():
+            if a.shape[0] == self.cap:
+                self.particle_bases[_ptr(a)] = a
+            elif a.shape[0] in (self.ncells_global, self.ncells_global + 1):
+                self.cell_bases[_ptr(a)] = (a, a.shape[0] - self.ncells_global)
+
+    def base(self, view):
+        return self.particle_bases[_ptr(view)]
+
+    def _rebind(self, n: int):
+        """Every per-particle array -> its first n rows; every per-cell array -> the local grid."""
+        nc = self.ws.grid.ncells
+        for obj, name, a in self._slots():
+            p = _ptr(a)
+            if p in self.particle_bases:
+                setattr(obj, name, self.particle_bases[p][:n])
+            elif p in self.cell_bases:
+                base, extra = self.cell_bases[p]
+                setattr(obj, name, base[:nc + extra])
+        self.ws.n = n
+
+    def ensure_capacity(self, need: int):
+        """Grow every per-particle buffer (keeping its contents) when `need` rows do not fit."""
+        if need <= self.cap:
+            return
+        old_cap = self.cap
+        self.cap = self._capacity(max(need, int(1.5 * old_cap)))
+        b = self.backend
+        new = {}
+        for p, a in self.particle_bases.items():
+            grown = b.empty((self.cap,) + tuple(a.shape[1:]), a.dtype)
+            if b.name == "cuda":
+                grown[:old_cap].copy_to_device(a)
+            else:
+                grown[:old_cap] = a
+            new[p] = grown
+        for obj, name, a in self._slots():
+            p = _ptr(a)
+            if p in new:
+                setattr(obj, name, new[p][:a.shape[0]])
+        self._collect()
+        self.resizes = getattr(self, "resizes", 0) + 1
+
+    # ----------------------------------------------------------------------------- slabs
+    def host_columns(self, posm) -> np.ndarray:
+        """Global cell columns of host positions, as the cell-index kernel computes them."""
+        F = self.F
+        gf = self.grid.gridf.astype(F)
+        f = (np.asarray(posm[:, 0], F) - gf[0]) * gf[3]
+        col = np.zeros(len(f), np.int64)
+        ok = f >= 0
+        col[ok] = np.minimum(np.floor(f[ok]), self.nxg - 1).astype(np.int64)
+        return col
+
+    def _set_bounds(self, bounds):
+        self.bounds = np.asarray(bounds, np.int64)
+        self.rank_of_col = self.backend.to_device(rank_of_column(self.bounds))
+
+    def _set_local_grid(self):
+        x0, nx = local_columns(self.bounds, self.rank)
+        g = self.ws.grid if hasattr(self.ws, "grid") else None
+        if g is None or g.x0 != x0 or g.ncell[0] != nx or g.nx_global == 0:
+            self.ws.grid = self.grid.slab(x0, nx)
+            self.ws.gridn = self.backend.to_device(self.ws.grid.gridn.astype(np.uint32))
+
+    def _balance(self, n: int):
+        """Global histogram of the owned particles over the columns; new bounds when the
+        imbalance exceeds the target and the new bounds are better. Checks the total mass."""
+        ws, ops = self.ws, self.ops
+        ops.destination(n, ws.dd_col, ws.dd_owned, self.identity, np.uint32(self.nxg), ws.dd_code)
+        hist = self.sim.allreduce(ops.bincount(ws.dd_code, n, self.nxg), "sum")
+        if int(hist.sum()) != self.n_total:
+            raise DecompositionError(f"{int(hist.sum())} particles on the ranks, {self.n_total} at the start")
+        now = imbalance(slab_counts(hist, self.bounds))
+        if now > self.target:
+            nb = balanced_bounds(hist, self.size)
+            if imbalance(slab_counts(hist, nb)) < now and not np.array_equal(nb, self.bounds):
+                self._set_bounds(nb)
+                self.rebalances += 1
+        self.check_mass()
+
+    def check_mass(self):
+        m = self.owned_host(["posm"])["posm"][:, 3].astype(np.float64).sum()
+        total = self.sim.allreduce(float(m), "sum")
+        if not abs(total - self.mass_total) <= 1e-9 * abs(self.mass_total):
+            raise DecompositionError(f"total mass {total!r} on the ranks, {self.mass_total!r} at the start")
+
+    # ------------------------------------------------------------------------ each step
+    def before_sort(self):
+        """Migration and halo copies: afterwards ws.state holds [owned | halo copies]."""
+        ws = self.ws
+        n = ws.n
+        self.kernels.launch_cells(n, ws.state.posm, ws.gridf, self.gridn_global, ws.dd_col)
+        step = self.sim.step
+        if self.every > 0 and step > 0 and step % self.every == 0:
+            self._balance(n)
+        self.n_owned = migrate(self)
+        self._rebind(self.n_owned)
+        self.counts = np.array(self.comm.allgather(self.n_owned), np.int64)
+        if int(self.counts.sum()) != self.n_total:
+            raise DecompositionError(f"step {step + 1}: {int(self.counts.sum())} particles on the ranks, "
+                                     f"{self.n_total} at the start")
+        self.imbalance = imbalance(self.counts)
+        self._set_local_grid()
+        n_local = self.halo.send_before_sort()
+        self._rebind(n_local)
+
+    def after_sort(self):
+        ws = self.ws
+        g = ws.grid
+        self.ops.owned_of_cell(ws.n, ws.cellid, np.uint32(g.ncell[0]),
+                               np.uint32(self.bounds[self.rank] - g.x0),
+                               np.uint32(self.bounds[self.rank + 1] - g.x0), ws.dd_owned)
+        self.halo.index_lists()
+        self.sorted_once = True
+
+    # ---------------------------------------------------------------------------- output
+    def owned_host(self, names=None, spare: bool = False) -> dict:
+        """Host copies of this rank's owned particles: the current state (owned rows marked
+        by ws.dd_owned), or with spare=True the state before the last sort (its first n_owned
+        rows: the last good state)."""
+        ws, ops = self.ws, self.ops
+        names = self.fields if names is None else names
+        if spare and self.sorted_once:
+            return {k: np.array(ops.to_host(getattr(ws.spare, k)[:self.n_owned])) for k in names}
+        lists, counts = ops.select(ws.dd_owned, ws.n, 2)
+        m = int(counts[1])
+        return {k: np.array(ops.to_host(ops.gather(getattr(ws.state, k), lists[1], m))) for k in names}
+
+    def gather_state(self, spare: bool = False):
+        """The owned particles of all ranks on rank 0 (a ParticleState there, None elsewhere)."""
+        parts = self.comm.gather(self.owned_host(spare=spare), root=0)
+        if self.rank != 0:
+            return None
+        return ParticleState(**{k: np.concatenate([p[k] for p in parts]) for k in self.fields})
+
+    def describe(self) -> str:
+        widths = np.diff(self.bounds)
+        return (f"MPI: {self.size} ranks, slabs along x of {'/'.join(map(str, widths))} cell columns "
+                f"(bounds {list(map(int, self.bounds))}), particles per rank "
+                f"{'/'.join(map(str, self.counts))}, imbalance {self.imbalance:.1%}; load balance "
+                + (f"every {self.every} steps to {self.target:.0%}" if self.every else "off")
+                + ("; CUDA-aware halos" if self.cuda_aware else "; halos staged through the host"))
+
+
+def _pad(a, cap):
+    out = np.zeros((cap,) + a.shape[1:], a.dtype)
+    out[: len(a)] = a
+    return out

@@ -1,0 +1,148 @@
+"""Per-particle helpers of the decomposition, written once as plain functions and compiled by
+the backend (njit + prange on the CPU, one CUDA thread per particle on the GPU), plus the two
+operations that differ by backend: selecting the indices of each code (a compaction) and a
+histogram. Nothing here is physics: only index bookkeeping and copies of rows."""
+
+from __future__ import annotations
+
+import numpy as np
+
+U0 = np.uint32(0)
+U1 = np.uint32(1)
+
+
+def gather_rows(k, src, idx, dst):
+    """dst[k] = src[idx[k]] (2-D rows)."""
+    p = idx[k]
+    c = U0
+    while c < np.uint32(src.shape[1]):
+        dst[k, c] = src[p, c]
+        c = np.uint32(c + U1)
+
+
+def gather_vals(k, src, idx, dst):
+    dst[k] = src[idx[k]]
+
+
+def scatter_rows(k, src, idx, dst):
+    """dst[idx[k]] = src[k] (2-D rows)."""
+    p = idx[k]
+    c = U0
+    while c < np.uint32(src.shape[1]):
+        dst[p, c] = src[k, c]
+        c = np.uint32(c + U1)
+
+
+def scatter_vals(k, src, idx, dst):
+    dst[idx[k]] = src[k]
+
+
+def destination(i, col, owned, rank_of_col, nranks, code):
+    """code[i] = the rank that owns particle i's column, or nranks for a halo copy (dropped)."""
+    if owned[i] != np.uint8(0):
+        code[i] = np.uint32(rank_of_col[col[i]])
+    else:
+        code[i] = np.uint32(nranks)
+
+
+def edge_code(i, col, first, last, code):
+    """bit 0: particle i is in the slab's first column, bit 1: in its last one."""
+    c = col[i]
+    v = np.uint32(0)
+    if c == first:
+        v = np.uint32(1)
+    if c == last:
+        v = np.uint32(v + np.uint32(2))
+    code[i] = v
+
+
+def owned_of_cell(i, cellid, nx, lo, hi, owned):
+    """owned[i] = 1 when the (local) cell of particle i lies in the columns lo .. hi - 1."""
+    c = np.uint32(cellid[i] % nx)
+    owned[i] = np.uint8(1) if (c >= lo and c < hi) else np.uint8(0)
+
+
+class Ops:
+    """The compiled helpers for one backend."""
+
+    def __init__(self, backend):
+        self.backend = backend
+        b = backend
+        self.gather_rows = b.launcher(b.jit(gather_rows, fastmath=False))
+        self.gather_vals = b.launcher(b.jit(gather_vals, fastmath=False))
+        self.scatter_rows = b.launcher(b.jit(scatter_rows, fastmath=False))
+        self.scatter_vals = b.launcher(b.jit(scatter_vals, fastmath=False))
+        self.destination = b.launcher(b.jit(destination, fastmath=False))
+        self.edge_code = b.launcher(b.jit(edge_code, fastmath=False))
+        self.owned_of_cell = b.launcher(b.jit(owned_of_cell, fastmath=False))
+        self.cuda = b.name == "cuda"
+        if self.cuda:
+            from . import cuda_ops
+
+            self._dev = cuda_ops
+
+    # -- copies -----------------------------------------------------------------------------
+    def gather(self, src, idx, m):
+        """A new (device) array of the rows src[idx[:m]]."""
+        out = self.backend.empty((m,) + tuple(src.shape[1:]), src.dtype)
+        if m:
+            (self.gather_rows if len(src.shape) == 2 else self.gather_vals)(m, src, idx, out)
+        return out
+
+    def gather_into(self, src, idx, m, dst):
+        """dst[:m] = src[idx[:m]] (dst a device array of at least m rows)."""
+        if m:
+            (self.gather_rows if len(src.shape) == 2 else self.gather_vals)(m, src, idx, dst)
+
+    def scatter(self, dst, idx, src, m):
+        """dst[idx[:m]] = src (src on the device)."""
+        if m:
+            (self.scatter_rows if len(dst.shape) == 2 else self.scatter_vals)(m, src, idx, dst)
+
+    def put(self, dst, start, host):
+        """dst[start:start + len(host)] = host (host numpy array)."""
+        m = len(host)
+        if not m:
+            return
+        if self.cuda:
+            dst[start:start + m].copy_to_device(np.ascontiguousarray(host))
+        else:
+            dst[start:start + m] = host
+
+    def to_host(self, a):
+        return self.backend.to_host(a)
+
+    def to_device(self, host):
+        return self.backend.to_device(np.ascontiguousarray(host))
+
+    # -- compaction and histogram -----------------------------------------------------------
+    def select(self, code, n: int, ncodes: int):
+        """(list of index arrays, one per code value 0 .. ncodes - 1, counts): the particles
+        i < n with code[i] == c. The order within a code is not specified (callers sort)."""
+        if self.cuda:
+            return self._dev.select(code, n, ncodes)
+        c = np.asarray(code[:n])
+        order = np.argsort(c, kind="stable").astype(np.uint32)
+        counts = np.bincount(c, minlength=ncodes)[:ncodes]
+        starts = np.concatenate([[0], np.cumsum(counts)])
+        return [order[starts[k]:starts[k + 1]] for k in range(ncodes)], counts
+
+    def bincount(self, code, n: int, nbins: int) -> np.ndarray:
+        """Host array: how many i < n have code[i] == c (values >= nbins are not counted)."""
+        if self.cuda:
+            return self._dev.bincount(code, n, nbins)
+        return np.bincount(np.asarray(code[:n]), minlength=nbins + 1)[:nbins].astype(np.int64)
+
+
+def column_ranges(offset, nx: int, nrows: int, col: int) -> np.ndarray:
+    """The sorted indices of the particles of local column `col`, row by row (offset: the cell
+    offsets of a sort by (cell, id) on a grid of nx columns and nrows rows, on the host)."""
+    cells = np.arange(nrows, dtype=np.int64) * nx + col
+    s = offset[cells].astype(np.int64)
+    e = offset[cells + 1].astype(np.int64)
+    lengths = e - s
+    total = int(lengths.sum())
+    if total == 0:
+        return np.zeros(0, np.uint32)
+    starts = np.repeat(s - np.concatenate([[0], np.cumsum(lengths)[:-1]]), lengths)
+    return (starts + np.arange(total)).astype(np.uint32)
