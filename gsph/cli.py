@@ -52,43 +52,82 @@ def main(argv=None) -> int:
         return 0
     if args.command == "info":
         return _info()
-    try:
-        overrides = list(args.overrides)
-        if args.command == "run" and args.backend is not None:
-            overrides.append(f"run.backend={args.backend}")
-        if args.command == "run" and args.out is not None:
-            overrides.append(f"output.dir={json.dumps(args.out)}")
-        case = load_case(args.case, overrides)
-    except CaseError as err:
-        for m in err.messages:
-            print(f"gsph: error: {err.source}: {m}", file=sys.stderr)
+    # Under mpirun/srun (several ranks), rank 0 reads and validates the case and broadcasts it:
+    # a bad case gives its messages once, before any GPU or decomposition work.
+    comm = None
+    if args.command == "run":
+        from .decomp.comm import world
+
+        comm = world()
+    case = errors = None
+    if comm is None or comm.Get_rank() == 0:
+        try:
+            overrides = list(args.overrides)
+            if args.command == "run" and args.backend is not None:
+                overrides.append(f"run.backend={args.backend}")
+            if args.command == "run" and args.out is not None:
+                overrides.append(f"output.dir={json.dumps(args.out)}")
+            case = load_case(args.case, overrides)
+        except CaseError as err:
+            errors = [f"gsph: error: {err.source}: {m}" for m in err.messages]
+    if comm is not None:
+        case, errors = comm.bcast((case, errors), root=0)
+    if errors:
+        if comm is None or comm.Get_rank() == 0:
+            for line in errors:
+                print(line, file=sys.stderr)
         return 2
     if args.command == "validate":
         print(resolved_toml(case), end="")
         print(f"gsph: {args.case}: valid", file=sys.stderr)
         return 0
-    return _run(case, args)
+    return _run(case, args, comm)
 
 
-def _run(case, args) -> int:
+def _run(case, args, comm=None) -> int:
     from . import backend as backends
+    from .decomp import DecompositionError
     from .simulation import SimulationError, Simulation
 
+    root = comm is None or comm.Get_rank() == 0
+    device = args.device
+    if comm is not None:
+        from .decomp.comm import device_for_rank
+
+        device = device_for_rank(comm)     # node-local rank % GPUs (shared/design/OUTPUT.md 5.1)
+    problem = None
     try:
-        be = backends.select(case.run.backend, args.device)
+        be = backends.select(case.run.backend, device)
     except Exception as exc:  # no GPU, no driver: say so before anything is written
-        print(f"gsph: error: run.backend = {case.run.backend!r}: {exc}", file=sys.stderr)
+        problem = f"gsph: error: run.backend = {case.run.backend!r}: {exc}"
+    if comm is not None:  # every rank stops if one has no backend
+        problems = comm.allgather(problem)
+        problem = next((f"{p} (rank {r})" for r, p in enumerate(problems) if p), None)
+    if problem:
+        if root:
+            print(problem, file=sys.stderr)
         return 2
     try:
-        sim = Simulation(case, backend=be)
+        sim = Simulation(case, backend=be, comm=comm)
         sim.run(progress=not args.quiet)
-    except SimulationError as err:
-        print(f"gsph: error: {err}", file=sys.stderr)
+    except (SimulationError, DecompositionError) as err:
+        # raised on every rank at the same step with the same message
+        if root:
+            print(f"gsph: error: {err}", file=sys.stderr)
         return 3
     except KeyboardInterrupt:
         print("gsph: interrupted", file=sys.stderr)
+        if comm is not None:
+            comm.Abort(130)
         return 130
-    print(f"gsph: output in {sim.out_dir}")
+    except Exception as exc:
+        if comm is None:
+            raise
+        from .decomp.comm import abort
+
+        abort(comm, exc)  # one rank's error stops every rank (no rank left waiting)
+    if root:
+        print(f"gsph: output in {sim.out_dir}")
     return 0
 
 

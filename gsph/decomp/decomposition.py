@@ -158,7 +158,7 @@ class Decomposition:
             p = _ptr(a)
             if p in new:
                 setattr(obj, name, new[p][:a.shape[0]])
-        self._collect()
+        self.particle_bases = {_ptr(a): a for a in new.values()}
         self.resizes = getattr(self, "resizes", 0) + 1
 
     # ----------------------------------------------------------------------------- slabs

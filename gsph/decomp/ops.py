@@ -1,7 +1,8 @@
-"""Per-particle helpers of the decomposition, written once as plain functions and compiled by
-the backend (njit + prange on the CPU, one CUDA thread per particle on the GPU), plus the two
-operations that differ by backend: selecting the indices of each code (a compaction) and a
-histogram. Nothing here is physics: only index bookkeeping and copies of rows."""
+"""Per-particle helpers of the decomposition: index bookkeeping and copies of rows, no physics.
+On the GPU they are the plain functions below, compiled by the backend (one thread per
+particle), with a compaction and a histogram by atomics (gsph.decomp.cuda_ops); on the CPU
+numpy array expressions do the same (the host arrays need no kernels, and start-up compiles
+nothing)."""
 
 from __future__ import annotations
 
@@ -63,41 +64,71 @@ def owned_of_cell(i, cellid, nx, lo, hi, owned):
 
 
 class Ops:
-    """The compiled helpers for one backend."""
+    """The helpers for one backend: on the GPU the plain functions above compiled by the
+    backend (one thread per particle) and the atomics of gsph.decomp.cuda_ops; on the CPU the
+    same operations as numpy array expressions (no compilation at start-up)."""
 
     def __init__(self, backend):
         self.backend = backend
-        b = backend
-        self.gather_rows = b.launcher(b.jit(gather_rows, fastmath=False))
-        self.gather_vals = b.launcher(b.jit(gather_vals, fastmath=False))
-        self.scatter_rows = b.launcher(b.jit(scatter_rows, fastmath=False))
-        self.scatter_vals = b.launcher(b.jit(scatter_vals, fastmath=False))
-        self.destination = b.launcher(b.jit(destination, fastmath=False))
-        self.edge_code = b.launcher(b.jit(edge_code, fastmath=False))
-        self.owned_of_cell = b.launcher(b.jit(owned_of_cell, fastmath=False))
-        self.cuda = b.name == "cuda"
+        self.cuda = backend.name == "cuda"
         if self.cuda:
             from . import cuda_ops
 
+            b = backend
             self._dev = cuda_ops
+            self._gather_rows = b.launcher(b.jit(gather_rows, fastmath=False))
+            self._gather_vals = b.launcher(b.jit(gather_vals, fastmath=False))
+            self._scatter_rows = b.launcher(b.jit(scatter_rows, fastmath=False))
+            self._scatter_vals = b.launcher(b.jit(scatter_vals, fastmath=False))
+            self._destination = b.launcher(b.jit(destination, fastmath=False))
+            self._edge_code = b.launcher(b.jit(edge_code, fastmath=False))
+            self._owned_of_cell = b.launcher(b.jit(owned_of_cell, fastmath=False))
+
+    # -- per-particle codes -----------------------------------------------------------------
+    def destination(self, n, col, owned, rank_of_col, nranks, code):
+        if self.cuda:
+            return self._destination(n, col, owned, rank_of_col, nranks, code)
+        code[:n] = np.where(owned[:n] != 0, rank_of_col[col[:n]], nranks)
+
+    def edge_code(self, n, col, first, last, code):
+        if self.cuda:
+            return self._edge_code(n, col, first, last, code)
+        c = col[:n]
+        code[:n] = (c == first).astype(np.uint32) + 2 * (c == last).astype(np.uint32)
+
+    def owned_of_cell(self, n, cellid, nx, lo, hi, owned):
+        if self.cuda:
+            return self._owned_of_cell(n, cellid, nx, lo, hi, owned)
+        c = cellid[:n] % nx
+        owned[:n] = (c >= lo) & (c < hi)
 
     # -- copies -----------------------------------------------------------------------------
     def gather(self, src, idx, m):
         """A new (device) array of the rows src[idx[:m]]."""
+        if not self.cuda:
+            return src[idx[:m]]
         out = self.backend.empty((m,) + tuple(src.shape[1:]), src.dtype)
         if m:
-            (self.gather_rows if len(src.shape) == 2 else self.gather_vals)(m, src, idx, out)
+            (self._gather_rows if len(src.shape) == 2 else self._gather_vals)(m, src, idx, out)
         return out
 
     def gather_into(self, src, idx, m, dst):
         """dst[:m] = src[idx[:m]] (dst a device array of at least m rows)."""
-        if m:
-            (self.gather_rows if len(src.shape) == 2 else self.gather_vals)(m, src, idx, dst)
+        if not m:
+            return
+        if not self.cuda:
+            dst[:m] = src[idx[:m]]
+            return
+        (self._gather_rows if len(src.shape) == 2 else self._gather_vals)(m, src, idx, dst)
 
     def scatter(self, dst, idx, src, m):
         """dst[idx[:m]] = src (src on the device)."""
-        if m:
-            (self.scatter_rows if len(dst.shape) == 2 else self.scatter_vals)(m, src, idx, dst)
+        if not m:
+            return
+        if not self.cuda:
+            dst[idx[:m]] = src
+            return
+        (self._scatter_rows if len(dst.shape) == 2 else self._scatter_vals)(m, src, idx, dst)
 
     def put(self, dst, start, host):
         """dst[start:start + len(host)] = host (host numpy array)."""

@@ -1,0 +1,102 @@
+"""Run a case for the MPI tests, under mpirun or alone (the same script, the same steps).
+
+    python tests/mpi/driver.py CASE.toml OUT.npz --steps N [--set key=value ...]
+        runs N steps on the CPU backend and writes, on rank 0, the final particles of all ranks
+        (sorted by global id, float64) and per step: global particle count, total mass, the
+        particles per rank and the migrations so far.
+    python tests/mpi/driver.py --cli-fault {raise,nan} --fault-rank R --fault-step S CASE.toml ...
+        `gsph` itself (gsph.cli.main) with a deliberate fault on one rank: an exception, or a
+        NaN velocity in one of its particles.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT))
+
+
+def run_steps(args):
+    from gsph.backend import CPU
+    from gsph.case import load_case
+    from gsph.decomp import world
+    from gsph.simulation import Simulation
+
+    comm = world()
+    case = load_case(args.case, args.overrides)
+    sim = Simulation(case, backend=CPU(), write_output=False, log=lambda m: None, comm=comm)
+    rows = []
+
+    def record():
+        if sim.decomp is not None:
+            d = sim.decomp
+            owned = d.owned_host(["posm"])["posm"]
+            counts = np.array(comm.allgather(len(owned)))
+            mass = sim.allreduce(float(owned[:, 3].astype(np.float64).sum()), "sum")
+            rows.append([sim.step, counts.sum(), mass, counts.max() / counts.mean(), sim.allreduce(d.migrated, "sum"), d.rebalances,
+                         getattr(d, "resizes", 0)])
+        else:
+            s = sim.host_state()
+            rows.append([sim.step, s.n, float(s.posm[:, 3].astype(np.float64).sum()), 1.0, 0, 0, 0])
+
+    sim.integrator.start(sim)
+    record()
+    for _ in range(args.steps):
+        sim.advance()
+        record()
+    s = sim.host_state()
+    if s is None:
+        return 0
+    s = s.sorted_by_id()
+    np.savez(args.out, posm=s.posm.astype(np.float64), velr=s.velr.astype(np.float64), pid=s.pid,
+             kind=s.kind, t=sim.t, steps=np.array(rows), bounds=(sim.decomp.bounds if sim.decomp else [0]))
+    return 0
+
+
+def cli_fault(args):
+    from gsph import cli
+    from gsph.decomp import world
+    from gsph.simulation import Simulation
+
+    comm = world()
+    rank = comm.Get_rank() if comm is not None else 0
+    advance = Simulation.advance
+
+    def faulty(self):
+        if rank == args.fault_rank and self.step == args.fault_step:
+            if args.cli_fault == "raise":
+                raise RuntimeError(f"deliberate fault on rank {rank} at step {self.step}")
+            # a NaN velocity in the first owned fluid particle of this rank
+            d = self.decomp
+            host = d.owned_host(["pid", "kind"])
+            pid = int(host["pid"][host["kind"] == 0][0])
+            pids = self.backend.to_host(self.ws.state.pid)
+            row = int(np.flatnonzero(pids == pid)[0])
+            self.ws.state.velr[row, 0] = np.nan
+            print(f"driver: poisoned particle {pid} on rank {rank}", file=sys.stderr, flush=True)
+        return advance(self)
+
+    Simulation.advance = faulty
+    return cli.main([args.case, "--backend", "cpu", "--quiet", *sum((["--set", o] for o in args.overrides), [])])
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("case")
+    ap.add_argument("out", nargs="?")
+    ap.add_argument("--steps", type=int, default=10)
+    ap.add_argument("--set", dest="overrides", action="append", default=[])
+    ap.add_argument("--cli-fault", choices=("raise", "nan"))
+    ap.add_argument("--fault-rank", type=int, default=1)
+    ap.add_argument("--fault-step", type=int, default=5)
+    args = ap.parse_args()
+    return cli_fault(args) if args.cli_fault else run_steps(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
