@@ -10,7 +10,7 @@ step, health check) and the output count only the owned ones.
 
 Per step (Simulation.sort): global columns -> (every balance_every steps) load balance ->
 migration -> halo copies -> sort -> owned mask and halo index lists. The global particle count
-is checked every step and the total mass at every balance check.
+and the total mass are checked at every balance check (every balance_every steps).
 """
 
 from __future__ import annotations
@@ -183,6 +183,15 @@ class Decomposition:
             self.ws.grid = self.grid.slab(x0, nx)
             self.ws.gridn = self.backend.to_device(self.ws.grid.gridn.astype(np.uint32))
 
+    def _balance_check(self, n: int):
+        """Static slabs: only the conservation checks and the imbalance for the progress line."""
+        every, self.every = self.every, 0
+        target, self.target = self.target, float("inf")
+        try:
+            self._balance(n)
+        finally:
+            self.every, self.target = every, target
+
     def _balance(self, n: int):
         """Global histogram of the owned particles over the columns; new bounds when the
         imbalance exceeds the target and the new bounds are better. Checks the total mass."""
@@ -197,6 +206,8 @@ class Decomposition:
             if imbalance(slab_counts(hist, nb)) < now and not np.array_equal(nb, self.bounds):
                 self._set_bounds(nb)
                 self.rebalances += 1
+        self.counts = slab_counts(hist, self.bounds)   # after this step's migration
+        self.imbalance = imbalance(self.counts)
         self.check_mass()
 
     def check_mass(self):
@@ -214,13 +225,10 @@ class Decomposition:
         step = self.sim.step
         if self.every > 0 and step > 0 and step % self.every == 0:
             self._balance(n)
+        elif self.every == 0 and step > 0 and step % 100 == 0:
+            self._balance_check(n)
         self.n_owned = migrate(self)
         self._rebind(self.n_owned)
-        self.counts = np.array(self.comm.allgather(self.n_owned), np.int64)
-        if int(self.counts.sum()) != self.n_total:
-            raise DecompositionError(f"step {step + 1}: {int(self.counts.sum())} particles on the ranks, "
-                                     f"{self.n_total} at the start")
-        self.imbalance = imbalance(self.counts)
         self._set_local_grid()
         n_local = self.halo.send_before_sort()
         self._rebind(n_local)

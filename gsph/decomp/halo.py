@@ -19,7 +19,7 @@ import numpy as np
 from .ops import column_ranges
 
 HALO_FIELDS = ("posm", "velr", "kind", "pid")
-TAG_COUNT, TAG_HALO, TAG_REFRESH = 301, 302, 303
+TAG_HALO, TAG_REFRESH = 302, 303
 
 
 def pack(arrays) -> np.ndarray:
@@ -88,25 +88,23 @@ class Halo:
             send[q] = pack(arrays)
         specs = [(tuple(getattr(ws.state, k).shape[1:]), getattr(ws.state, k).dtype) for k in HALO_FIELDS]
         rb = row_bytes(specs)
-        # counts first, then the rows
-        reqs, got = [], {}
+        # one message per neighbour and direction; the receiver learns its size by a probe and
+        # grows its buffers before anything is written
+        from mpi4py import MPI
+
+        reqs = [comm.Isend(send[q], dest=q, tag=TAG_HALO) for q in self.neighbours()]
+        bufs = {}
         for q in self.neighbours():
-            got[q] = np.zeros(1, np.int64)
-            reqs.append(comm.Irecv(got[q], source=q, tag=TAG_COUNT))
-        for q in self.neighbours():
-            reqs.append(comm.Isend(np.array([self.n_to[q]], np.int64), dest=q, tag=TAG_COUNT))
-        _waitall(reqs)
-        self.n_from = {q: int(got[q][0]) for q in self.neighbours()}
-        n_local = n + sum(self.n_from.values())
-        dec.ensure_capacity(n_local)
-        bufs, reqs = {}, []
-        for q in self.neighbours():
-            bufs[q] = np.empty(self.n_from[q] * rb, np.uint8)
-            reqs.append(comm.Irecv(bufs[q], source=q, tag=TAG_HALO))
-        for q in self.neighbours():
-            reqs.append(comm.Isend(send[q], dest=q, tag=TAG_HALO))
+            status = MPI.Status()
+            comm.Probe(source=q, tag=TAG_HALO, status=status)
+            nbytes = status.Get_count(MPI.BYTE)
+            bufs[q] = np.empty(nbytes, np.uint8)
+            comm.Recv(bufs[q], source=q, tag=TAG_HALO)
+            self.n_from[q] = nbytes // rb
             self.bytes_sent += send[q].nbytes
         _waitall(reqs)
+        n_local = n + sum(self.n_from.values())
+        dec.ensure_capacity(n_local)
         start = n
         for q in self.neighbours():        # left's copies first, then right's
             m = self.n_from[q]
