@@ -201,7 +201,9 @@ class Decomposition:
         if int(hist.sum()) != self.n_total:
             raise DecompositionError(f"{int(hist.sum())} particles on the ranks, {self.n_total} at the start")
         now = imbalance(slab_counts(hist, self.bounds))
-        if now > self.target:
+        # move the bounds once half the allowed imbalance is used: the drift until the next
+        # check then stays within it
+        if now > 0.5 * self.target:
             nb = balanced_bounds(hist, self.size)
             if imbalance(slab_counts(hist, nb)) < now and not np.array_equal(nb, self.bounds):
                 self._set_bounds(nb)

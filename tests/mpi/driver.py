@@ -44,17 +44,22 @@ def run_steps(args):
             s = sim.host_state()
             rows.append([sim.step, s.n, float(s.posm[:, 3].astype(np.float64).sum()), 1.0, 0, 0, 0])
 
+    def save(path):
+        s = sim.host_state()
+        if s is None:
+            return
+        s = s.sorted_by_id()
+        np.savez(path, posm=s.posm.astype(np.float64), velr=s.velr.astype(np.float64), pid=s.pid,
+                 kind=s.kind, t=sim.t, steps=np.array(rows), bounds=(sim.decomp.bounds if sim.decomp else [0]))
+
     sim.integrator.start(sim)
     record()
     for _ in range(args.steps):
         sim.advance()
         record()
-    s = sim.host_state()
-    if s is None:
-        return 0
-    s = s.sorted_by_id()
-    np.savez(args.out, posm=s.posm.astype(np.float64), velr=s.velr.astype(np.float64), pid=s.pid,
-             kind=s.kind, t=sim.t, steps=np.array(rows), bounds=(sim.decomp.bounds if sim.decomp else [0]))
+        if sim.step in args.save_at:
+            save(str(args.out).replace(".npz", f"_{sim.step}.npz"))
+    save(args.out)
     return 0
 
 
@@ -90,6 +95,7 @@ def main():
     ap.add_argument("case")
     ap.add_argument("out", nargs="?")
     ap.add_argument("--steps", type=int, default=10)
+    ap.add_argument("--save-at", type=int, action="append", default=[])
     ap.add_argument("--set", dest="overrides", action="append", default=[])
     ap.add_argument("--cli-fault", choices=("raise", "nan"))
     ap.add_argument("--fault-rank", type=int, default=1)

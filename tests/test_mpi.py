@@ -1,0 +1,177 @@
+"""MPI slab decomposition (gsph.decomp): N ranks against one rank, migration, load balance,
+faults. The runs go through `mpirun` in a subprocess (tests/mpi/driver.py), CPU backend, small
+2D cases, one numba thread per rank; each has a timeout so that nothing can hang."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gsph.backend import CPU
+from gsph.case import load_case
+from gsph.simulation import Simulation
+
+ROOT = Path(__file__).resolve().parents[1]
+DRIVER = ROOT / "tests" / "mpi" / "driver.py"
+MPIRUN = shutil.which("mpirun") or shutil.which("mpiexec")
+needs_mpirun = pytest.mark.skipif(MPIRUN is None, reason="mpirun not found (pip install mpich)")
+
+DAMBREAK = """
+schema_version = 1
+[case]
+name = "mpitest"
+[domain]
+dim = 2
+[tank]
+lo = [0.0, 0.0]
+hi = [0.6, 0.4]
+[[fluid]]
+lo = [0.0, 0.0]
+hi = [0.2, 0.3]
+[sph]
+dp = 0.02
+[physics]
+precision = "double"
+[time]
+t_end = 10.0
+[output]
+progress_interval = 0
+"""
+
+
+def mpi_env():
+    env = dict(os.environ)
+    env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
+    env["NUMBA_NUM_THREADS"] = "1"        # ranks share the two cores
+    env.pop("NUMBA_ENABLE_CUDASIM", None)  # CPU backend; conftest turns the simulator on
+    return env
+
+
+def mpirun(n, *args, timeout=240, check=True):
+    cmd = [MPIRUN, "-n", str(n), sys.executable, *map(str, args)]
+    proc = subprocess.run(cmd, cwd=ROOT, env=mpi_env(), capture_output=True, text=True, timeout=timeout)
+    if check and proc.returncode != 0:
+        raise AssertionError(f"{' '.join(cmd)} -> {proc.returncode}\n{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}")
+    return proc
+
+
+def one_rank(case_path, overrides, steps):
+    """The reference: the same case, the same steps, in this process, no MPI."""
+    case = load_case(case_path, overrides)
+    sim = Simulation(case, backend=CPU(), write_output=False, log=lambda m: None)
+    sim.integrator.start(sim)
+    rows = []
+    for _ in range(steps + 1):
+        if rows:
+            sim.advance()
+        s = sim.host_state()
+        rows.append([sim.step, s.n, float(s.posm[:, 3].astype(np.float64).sum())])
+    return s.sorted_by_id(), np.array(rows), sim.t
+
+
+def assert_same(ref, other, tol):
+    assert np.array_equal(ref.pid, other["pid"]), "particle ids differ"
+    dx = np.abs(ref.posm.astype(np.float64) - other["posm"]).max()
+    dv = np.abs(ref.velr.astype(np.float64) - other["velr"]).max()
+    assert dx <= tol and dv <= tol, f"max |dx| = {dx:.3e}, max |d(v, rho)| = {dv:.3e}"
+    return dx, dv
+
+
+@pytest.fixture(scope="module")
+def case_file(tmp_path_factory):
+    p = tmp_path_factory.mktemp("mpi") / "dambreak.toml"
+    p.write_text(DAMBREAK)
+    return p
+
+
+# A dam break finer than the default so that one cell column is a small part of a slab (the
+# load balance cannot do better than one column), with a slower sound speed (longer steps) so
+# that the surge crosses the slab face within the run.
+BALANCED = ["sph.dp=0.0125", "physics.c0=10", "decomp.balance_every=5"]
+
+
+@pytest.fixture(scope="module")
+def two_ranks(case_file, tmp_path_factory):
+    out = tmp_path_factory.mktemp("mpi2") / "two.npz"
+    mpirun(2, DRIVER, case_file, out, "--steps", 600, "--save-at", 200, *sum((["--set", o] for o in BALANCED), []))
+    return np.load(str(out).replace(".npz", "_200.npz")), np.load(out)
+
+
+@needs_mpirun
+def test_two_ranks_match_one_rank(case_file, two_ranks):
+    at200, at600 = two_ranks
+    ref, rows, t = one_rank(case_file, BALANCED, 600)
+    # every particle by global id after 600 steps (3 load-balance moves of the slab face) ...
+    assert at600["t"] == pytest.approx(t, rel=1e-14)
+    assert_same(ref, at600, 1e-10)
+    # ... count and total mass at every step
+    steps = at600["steps"]
+    assert np.array_equal(steps[:, 1], rows[:, 1])
+    np.testing.assert_allclose(steps[:, 2], rows[:, 2], rtol=1e-13)
+    assert steps[-1, 4] > 50, "the flow should have carried particles across the face"
+    ref200, _, _ = one_rank(case_file, BALANCED, 200)
+    assert_same(ref200, at200, 1e-10)
+
+
+@needs_mpirun
+def test_load_balance_dambreak_two_ranks(two_ranks):
+    _, at600 = two_ranks
+    steps = at600["steps"]
+    ratio = steps[:, 3]                    # max / mean particles per rank at every step
+    assert steps[-1, 5] >= 1, "the slab bounds should have moved"
+    assert ratio.max() <= 1.10, f"max/mean particles per rank reached {ratio.max():.3f}"
+
+
+@needs_mpirun
+def test_migration_three_ranks_no_particle_lost(case_file, tmp_path):
+    """1000 steps of a surge across three slabs (and back from the far wall), buffers starting
+    full (capacity_factor 1: they must grow), slabs rebalanced every 10 steps."""
+    out = tmp_path / "three.npz"
+    sets = ["sph.dp=0.025", "physics.c0=12", "decomp.balance_every=10", "decomp.capacity_factor=1.0"]
+    mpirun(3, DRIVER, case_file, out, "--steps", 1000, *sum((["--set", o] for o in sets), []), timeout=280)
+    res = np.load(out)
+    steps = res["steps"]
+    n = int(steps[0, 1])
+    assert (steps[:, 1] == n).all(), "the global particle count changed"
+    np.testing.assert_allclose(steps[:, 2], steps[0, 2], rtol=1e-12)
+    assert np.array_equal(np.sort(res["pid"]), np.arange(n)), "a particle was lost or duplicated"
+    assert steps[-1, 4] > 100, f"only {steps[-1, 4]} migrations"
+    assert steps[-1, 5] >= 1 and steps[-1, 6] >= 1    # rebalanced, buffers grown
+    ref, _, _ = one_rank(case_file, sets, 1000)
+    assert_same(ref, res, 1e-8)
+
+
+@needs_mpirun
+@pytest.mark.parametrize("fault", ["nan", "raise"])
+def test_fault_on_one_rank_stops_every_rank(case_file, tmp_path, fault):
+    out = tmp_path / "out"
+    proc = mpirun(2, DRIVER, "--cli-fault", fault, "--fault-rank", 1, "--fault-step", 5, case_file,
+                  "--set", f"output.dir={str(out)!r}".replace("'", '"'), "--set", "time.t_end=0.01",
+                  timeout=120, check=False)
+    err = proc.stderr
+    if fault == "nan":
+        # a health-check failure: every rank stops at the same step with one message, exit 3
+        assert proc.returncode == 3, err
+        assert err.count("unstable run stopped at step 6") == 1, err
+        assert "(on rank 1 of 2)" in err and "u became non-finite" in err
+        assert (out / "checkpoint" / "last_good.h5").exists()
+    else:
+        # any other error on one rank: reported with the rank, every rank stopped (MPI_Abort)
+        assert proc.returncode != 0
+        assert "gsph: error on rank 1: RuntimeError: deliberate fault on rank 1 at step 5" in err
+
+
+@needs_mpirun
+def test_bad_case_under_mpirun_reports_once(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(DAMBREAK.replace("dp = 0.02", "dp = -1.0"))
+    proc = subprocess.run([MPIRUN, "-n", "2", sys.executable, "-m", "gsph", str(bad)], cwd=ROOT, env=mpi_env(),
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2
+    assert proc.stderr.count("sph.dp") == 1, proc.stderr
