@@ -175,3 +175,32 @@ def test_bad_case_under_mpirun_reports_once(tmp_path):
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2
     assert proc.stderr.count("sph.dp") == 1, proc.stderr
+
+
+TINY = DAMBREAK.replace("hi = [0.6, 0.4]", "hi = [0.3, 0.15]").replace("hi = [0.2, 0.3]", "hi = [0.1, 0.1]") \
+    .replace('precision = "double"', 'precision = "single"')
+
+
+@needs_mpirun
+def test_cuda_simulator_two_ranks_match_one_rank(tmp_path):
+    """The CUDA path of the decomposition (device gathers and scatters, the atomic compaction,
+    the masked reduction kernel) in numba's simulator, single precision, 136 particles."""
+    from gsph.backend import CUDA
+
+    case_path = tmp_path / "tiny.toml"
+    case_path.write_text(TINY)
+    out = tmp_path / "cuda2.npz"
+    env = mpi_env()
+    env["NUMBA_ENABLE_CUDASIM"] = "1"
+    cmd = [MPIRUN, "-n", "2", sys.executable, str(DRIVER), str(case_path), str(out), "--steps", "4", "--backend", "cuda"]
+    proc = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, timeout=240)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    res = np.load(out)
+    assert list(res["bounds"]) == [0, 3, 8]           # two slabs, halos both ways
+    case = load_case(case_path)
+    sim = Simulation(case, backend=CUDA(0), write_output=False, log=lambda m: None)
+    sim.integrator.start(sim)
+    for _ in range(4):
+        sim.advance()
+    ref = sim.host_state().sorted_by_id()
+    assert_same(ref, res, 1e-4 * case.sph.dp)

@@ -22,14 +22,15 @@ sys.path.insert(0, str(ROOT))
 
 
 def run_steps(args):
-    from gsph.backend import CPU
+    from gsph.backend import CPU, CUDA
     from gsph.case import load_case
     from gsph.decomp import world
     from gsph.simulation import Simulation
 
     comm = world()
     case = load_case(args.case, args.overrides)
-    sim = Simulation(case, backend=CPU(), write_output=False, log=lambda m: None, comm=comm)
+    backend = CUDA(0) if args.backend == "cuda" else CPU()
+    sim = Simulation(case, backend=backend, write_output=False, log=lambda m: None, comm=comm)
     rows = []
 
     def record():
@@ -96,6 +97,7 @@ def main():
     ap.add_argument("out", nargs="?")
     ap.add_argument("--steps", type=int, default=10)
     ap.add_argument("--save-at", type=int, action="append", default=[])
+    ap.add_argument("--backend", choices=("cpu", "cuda"), default="cpu")
     ap.add_argument("--set", dest="overrides", action="append", default=[])
     ap.add_argument("--cli-fault", choices=("raise", "nan"))
     ap.add_argument("--fault-rank", type=int, default=1)
