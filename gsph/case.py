@@ -258,6 +258,13 @@ def _resolve_path(v, info):
     return v
 
 
+class Decomp(_Model):
+    balance_every: Annotated[int, Field(ge=0)] = Field(20, description="MPI runs: steps between load-balance checks of the slabs along x (0: the initial slabs stay).")
+    max_imbalance: Annotated[float, Field(gt=0, le=10)] = Field(0.1, description="MPI runs: move the slab bounds when max/mean particles per rank exceeds 1 + this.")
+    capacity_factor: Annotated[float, Field(ge=1, le=10)] = Field(1.5, description="MPI runs: particle buffers hold this times the particles a rank has (they grow when full, particles are never dropped).")
+    cuda_aware: bool = Field(False, description="MPI runs on GPUs: pass device buffers to MPI (needs a CUDA-aware MPI); false: stage halos through the host.")
+
+
 class Case(_Model):
     """A whole case. `schema_version` must match the version gsph understands."""
 
@@ -279,6 +286,7 @@ class Case(_Model):
     runup_gauges: list[RunupGauge] = Field(default_factory=list, description="Run-up lines along a beach (runup.nc).")
     overtopping_sections: list[OvertoppingSection] = Field(default_factory=list, description="Vertical sections through which the overtopping discharge is measured (overtopping.nc).")
     checkpoint: Checkpointing = Field(default_factory=Checkpointing, description="Restart checkpoints (checkpoint/).")
+    decomp: Decomp = Field(default_factory=Decomp, description="MPI slab decomposition along x (used only under mpirun/srun).")
 
     @model_validator(mode="after")
     def _check_geometry(self) -> "Case":

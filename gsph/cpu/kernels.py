@@ -65,16 +65,24 @@ class CPUKernels(KernelsBase):
         _cell_offsets(cells, ws.grid.ncells, ws.offset)
         ws.swap()
 
-    def stats(self, ws, posm=None, velr=None, acc=None):
-        """(max |a|^2, max |v|^2 over fluid, index of the first bad particle or -1, problem)."""
+    def stats(self, ws, posm=None, velr=None, acc=None, mask=None):
+        """(max |a|^2, max |v|^2 over fluid, index of the first bad particle or -1, problem),
+        over the particles with mask[i] != 0 when a mask is given (MPI: not the halo copies)."""
         s = ws.state
         n = ws.n
         a2 = np.empty(n, self.F); v2 = np.empty(n, self.F); problem = np.empty(n, np.uint8)
         self._stats(s.posm if posm is None else posm, s.velr if velr is None else velr,
                     s.acc if acc is None else acc, s.kind, ws.gridf, a2, v2, problem)
+        if mask is not None:
+            out = np.asarray(mask[:n]) == 0
+            a2[out] = 0; v2[out] = 0; problem[out] = 0
         if problem.any():
             # most telling problem first (lowest code), then the lowest index
             key = np.where(problem > 0, problem.astype(np.int64) << 32, np.int64(1) << 40) + np.arange(n)
             k = int(np.argmin(key))
             return 0.0, 0.0, k, int(problem[k])
         return float(a2.max(initial=0.0)), float(v2.max(initial=0.0)), -1, 0
+
+    # -- MPI decomposition (gsph.decomp): the reductions over the particles a rank owns -----
+    def stats_masked(self, ws, mask, posm=None, velr=None, acc=None):
+        return self.stats(ws, posm, velr, acc, mask=mask)

@@ -154,7 +154,7 @@ def _make_stats_kernel(stats, F):
     BIG = np.int64(1) << np.int64(40)
 
     @cuda.jit
-    def stats_kernel(posm, velr, acc, kind, gridf, res):
+    def stats_kernel(posm, velr, acc, kind, gridf, mask, use_mask, res):
         # res (float64): max |a|^2, max |v|^2, min problem key (problem << 32 | index; exact in
         # float64 below 2^53), so that one copy brings the whole answer back
         sa = cuda.shared.array(STATS_THREADS, F)
@@ -163,7 +163,7 @@ def _make_stats_kernel(stats, F):
         tid = cuda.threadIdx.x
         i = cuda.grid(1)
         a2 = ZERO; v2 = ZERO; bad = BIG
-        if i < posm.shape[0]:
+        if i < posm.shape[0] and (use_mask == 0 or mask[i] != np.uint8(0)):
             a2, v2, pr = stats(np.uint32(i), posm, velr, acc, kind, gridf)
             if pr != np.uint8(0):
                 # most telling problem first (lowest code), then the lowest index
@@ -201,6 +201,7 @@ class CUDAKernels(KernelsBase):
         ws.cellid_spare = cuda.device_array(ws.n, np.uint32)
         ws.res = cuda.device_array(3, np.float64)
         ws.res_host = cuda.pinned_array(3, np.float64)
+        ws.no_mask = cuda.device_array(1, np.uint8)
 
     def sort(self, ws):
         s = ws.state
@@ -220,14 +221,20 @@ class CUDAKernels(KernelsBase):
         ws.cellid, ws.cellid_spare = ws.cellid_spare, ws.cellid
         ws.swap()
 
-    def stats(self, ws, posm=None, velr=None, acc=None):
+    def stats(self, ws, posm=None, velr=None, acc=None, mask=None):
         s = ws.state
         _reset_stats[1, 1](ws.res)
         self._stats_kernel[_grid(ws.n, STATS_THREADS)](
             s.posm if posm is None else posm, s.velr if velr is None else velr,
-            s.acc if acc is None else acc, s.kind, ws.gridf, ws.res)
+            s.acc if acc is None else acc, s.kind, ws.gridf,
+            ws.no_mask if mask is None else mask, np.int32(mask is not None), ws.res)
         ws.res.copy_to_host(ws.res_host)
         a2, v2, key = float(ws.res_host[0]), float(ws.res_host[1]), int(ws.res_host[2])
         if key != 1 << 40:
             return 0.0, 0.0, key & 0xFFFFFFFF, key >> 32
         return a2, v2, -1, 0
+
+    # -- MPI decomposition (gsph.decomp): the reductions over the particles a rank owns -----
+    def stats_masked(self, ws, mask, posm=None, velr=None, acc=None):
+        """`stats` over the particles with mask[i] != 0 only (the halo copies are left out)."""
+        return self.stats(ws, posm, velr, acc, mask=mask)
