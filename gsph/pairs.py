@@ -427,16 +427,19 @@ def make_cell_of(phys, jit=_plain):
     that left the box re-enters on the other side: its position is wrapped here, before the
     cell sort."""
     U0 = np.uint32(0); U1 = np.uint32(1); U2 = np.uint32(2)
+    F = phys.float_type
+    ZF = F(0.0)
     THREE_D = phys.dim == 3
     PX = bool(phys.periodic_x)
     PY = bool(phys.periodic_y)
     I0 = np.int32(0); I1 = np.int32(1)
 
     def cell_coordinate(f, n):
-        # clamped before the int conversion, which is undefined for NaN and huge values
-        if not f >= 0:
+        # clamped before the int conversion, which is undefined for NaN and huge values; the
+        # comparisons in the float type (an int32 operand would promote them to float64)
+        if not f >= ZF:
             return I0
-        if f >= n:
+        if f >= F(n):
             return np.int32(n - I1)
         return np.int32(f)
 

@@ -76,10 +76,16 @@ def one_rank(case_path, overrides, steps):
 
 
 def assert_same(ref, other, tol):
+    """Positions within tol (m); velocities within tol relative to the fastest particle and
+    densities within tol relative to rho0 (rounding: one rank reuses its cell lists while the
+    skin allows, so it sums neighbours in a different order from a decomposed run)."""
     assert np.array_equal(ref.pid, other["pid"]), "particle ids differ"
     dx = np.abs(ref.posm.astype(np.float64) - other["posm"]).max()
-    dv = np.abs(ref.velr.astype(np.float64) - other["velr"]).max()
-    assert dx <= tol and dv <= tol, f"max |dx| = {dx:.3e}, max |d(v, rho)| = {dv:.3e}"
+    vel = ref.velr[:, :3].astype(np.float64)
+    dv = np.abs(vel - other["velr"][:, :3]).max() / max(np.abs(vel).max(), 1e-30)
+    drho = np.abs(ref.velr[:, 3].astype(np.float64) - other["velr"][:, 3]).max() / 1000.0
+    assert dx <= tol and dv <= tol and drho <= tol, \
+        f"max |dx| = {dx:.3e}, max |dv|/|v|max = {dv:.3e}, max |drho|/rho0 = {drho:.3e}"
     return dx, dv
 
 
