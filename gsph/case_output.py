@@ -84,7 +84,9 @@ class FieldOutput(_Model):
 
 
 class MeanOutput(_Model):
-    spin_up: NonNegative | None = Field(None, description="Start of the averaging window, s; the window runs to the end of the run (choose t_end - spin_up a whole number of wave periods). none: no mean.nc.")
+    spin_up: NonNegative | None = Field(None, description="Start of the averaging window, s; the window runs to the end of the run. none: no mean.nc.")
+    period: PositiveFloat | None = Field(None, description="Wave period, s: the window then ends at the last whole number of periods after spin_up (none: at the last sample).")
+    u_mean: bool = Field(True, description="Also average the velocity on the output.fields grid at the gauge rate (u_mean, the undertow, over the wet samples), when that grid is given.")
 
 
 class VTKOutput(_Model):
@@ -213,6 +215,8 @@ def check_output(case) -> list[str]:
             problems.append(f"output.fields: the grid holds {npoints} points (more than 5e7), use a coarser spacing")
     if out.mean.spin_up is not None and not out.mean.spin_up < case.time.t_end:
         problems.append(f"output.mean.spin_up: {out.mean.spin_up!r} must be before time.t_end = {case.time.t_end!r}")
-    if out.mean.spin_up is not None and not (case.gauges or tr.x is not None):
-        problems.append("output.mean.spin_up: mean.nc averages the gauges and the transect, define [[gauges]] or output.transect.x")
+    grid = all(getattr(f, a) is not None for a in axes)
+    if out.mean.spin_up is not None and not (case.gauges or tr.x is not None or (grid and out.mean.u_mean)):
+        problems.append("output.mean.spin_up: mean.nc averages the gauges, the transect and the velocity on the "
+                        "fields grid, define [[gauges]], output.transect.x or output.fields x/y/z")
     return problems

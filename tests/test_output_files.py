@@ -89,6 +89,27 @@ def test_series_layout(run_dir):
     assert np.isnan(p.rho.isel(station=1)).all()  # not asked for
     m = xr.open_dataset(run_dir / "mean.nc")
     assert "eta_mean" in m and "gauge_hm0" in m and m.time_bnds.shape == (1, 2)
+    assert m.u_mean.dims == ("time", "grid_y", "grid_x") and np.isfinite(m.u_mean.values).any()
+
+
+def test_running_mean_over_whole_periods():
+    from gsph.io.series import RunningMean
+
+    T, dt = 2.0, 0.05
+    t = np.arange(0.0, 13.0 + 1e-9, dt)
+    eta = 0.01 + 0.05 * np.sin(2 * np.pi * t / T)
+    m = RunningMean(1, spin_up=3.0, period=T)
+    for tk, e in zip(t, eta):
+        m.add(tk, np.array([e]))
+    mean, var = m.values()
+    count, _, _, t0, t1 = m.window()
+    # [3, 13] holds 5 whole periods: the last sample at 13 starts the next one, so t1 < 13
+    assert t0 == pytest.approx(3.0) and t1 == pytest.approx(13.0 - dt)
+    assert mean[0] == pytest.approx(0.01, abs=1e-12) and var[0] == pytest.approx(0.05**2 / 2, rel=1e-9)
+    plain = RunningMean(1, spin_up=3.0)
+    for tk, e in zip(t, eta):
+        plain.add(tk, np.array([e]))
+    assert plain.window()[4] == pytest.approx(13.0)
 
 
 def test_csv_matches_netcdf(run_dir):

@@ -14,7 +14,7 @@ import pytest
 import tomli_w
 import xarray as xr
 
-from output_cases import output_case_dict
+from output_cases import output_case, output_case_dict
 
 ROOT = Path(__file__).resolve().parents[1]
 pytestmark = pytest.mark.skipif(not hasattr(signal, "SIGUSR1"), reason="POSIX signals")
@@ -79,6 +79,15 @@ def test_signal_checkpoints_and_exits(tmp_path, sig, code):
         # everything up to the checkpoint was flushed
         assert float(g.elapsed_time.max()) <= manifest["t"] + 1e-12
         assert float(g.elapsed_time.max()) >= manifest["t"] - 0.002 - 1e-9
+    if sig == signal.SIGTERM:
+        # the requeued job: --restart auto goes on from the checkpoint (20 more steps here)
+        proc = _start(path, "--restart", "auto", "--quiet", "--set", f"time.max_steps={manifest['step'] + 20}")
+        log, _ = proc.communicate(timeout=240)
+        assert proc.returncode == 0, log
+        assert f"at step {manifest['step']}" in log
+        with xr.open_dataset(out / "gauges.nc") as g:
+            t = g.elapsed_time.values
+            assert t[-1] > manifest["t"] and (t[1:] > t[:-1]).all()
 
 
 def test_sigkill_leaves_readable_series(tmp_path):
@@ -93,17 +102,26 @@ def test_sigkill_leaves_readable_series(tmp_path):
             ds.load()
 
 
-def test_wall_time_limit_then_restart_auto(tmp_path):
-    path, out = _write_case(tmp_path, t_end=0.05)
-    proc = _start(path, "--wall-time-limit", "0.01")
-    log, _ = proc.communicate(timeout=240)
-    assert proc.returncode == 85, log
-    assert "stopped by wall_time_limit" in log
-    first = json.loads((out / "checkpoint" / "latest.json").read_text())
-    proc = _start(path, "--restart", "auto", "--quiet")
-    log, _ = proc.communicate(timeout=240)
-    assert proc.returncode == 0, log
-    assert f"restart from" in log and f"at step {first['step']}" in log
+def test_wall_time_limit_checkpoints_then_restart(tmp_path):
+    from gsph.backend import CPU
+    from gsph.io.checkpoint import resolve_restart
+    from gsph.io.control import exit_code
+    from gsph.simulation import Simulation
+
+    out = tmp_path / "out"
+    case = output_case(out, every_output=False, t_end=0.03, gauges=[{"name": "G1", "x": 0.1}],
+                       run={"wall_time_limit": 1e-3})
+    sim = Simulation(case, backend=CPU(), log=lambda m: None)
+    sim.run(progress=False)
+    assert sim.stop_reason == "wall_time_limit" and exit_code(sim.stop_reason) == 85
+    assert sim.step >= 1 and sim.t < 0.03
+    step = sim.step
+    again = Simulation(case.model_copy(update={"run": case.run.model_copy(update={"wall_time_limit": None})}),
+                       backend=CPU(), log=lambda m: None)
+    again.restore(resolve_restart("auto", out)[0])
+    assert again.step == step
+    again.run(progress=False)
+    assert again.stop_reason is None and again.t == pytest.approx(0.03)
     with xr.open_dataset(out / "gauges.nc") as g:
         t = g.elapsed_time.values
-        assert abs(t[-1] - 0.05) < 0.0021 and (t[1:] > t[:-1]).all()
+        assert (t[1:] > t[:-1]).all() and abs(t[-1] - 0.03) < 0.0021

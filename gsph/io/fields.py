@@ -144,24 +144,66 @@ def write_fields(path, case, meta, t, axes, vals) -> Path:
 
 
 class WaveMeans:
-    """Simulation callback: mean.nc from the running sums of the gauge and transect callbacks."""
+    """Simulation callback: mean.nc from the running sums of the gauge and transect callbacks,
+    plus the mean velocity on the output.fields grid (sampled here at the gauge rate)."""
 
     name = "mean"
 
     def __init__(self, case):
-        self.spin_up = case.output.mean.spin_up
+        from .series import Schedule
+
+        m = case.output.mean
+        self.spin_up = m.spin_up
+        self.flow = None
+        f = case.output.fields
+        if m.u_mean and all(getattr(f, a) is not None for a in AXES[: case.domain.dim]):
+            from .series import RunningMean
+
+            self.schedule = Schedule(case.output.gauges.dt)
+            self.axes = grid_axes(case)
+            n = int(np.prod([len(a) for a in self.axes]))
+            self.flow = [RunningMean(n, m.spin_up, m.period) for _ in range(case.domain.dim)]
+            from .series import threshold
+
+            self.min_fraction = threshold(case)
+
+    def _setup(self, sim):
+        if self.flow is None:
+            return
+        mesh = np.meshgrid(*self.axes, indexing="ij")
+        pts = np.stack([g.transpose().ravel() for g in mesh], axis=1)
+        self.shape = tuple(len(a) for a in reversed(self.axes))
+        self.sampler = sampling.PointSampler(sim, pts, full=True)
+
+    def _sample(self, sim):
+        vals = sampling.shepard(self.sampler.sums(sim), self.min_fraction)
+        for c, m in enumerate(self.flow):
+            m.add(sim.t, vals[:, 2 + c])
+        self.schedule.advance(sim.t)
 
     def start(self, sim):
-        pass
+        self._setup(sim)
+        if self.flow is not None and self.schedule.due(sim.t):
+            self._sample(sim)
 
     def restore(self, sim, state):
-        pass
+        self._setup(sim)
+        if self.flow is not None and "flow" in state:
+            self.schedule.k = int(state["k"])
+            for m, st in zip(self.flow, state["flow"]):
+                m.restore(st)
 
     def state(self):
-        return {}
+        if self.flow is None:
+            return {}
+        return {"k": self.schedule.k, "flow": [m.state() for m in self.flow]}
 
     def after_step(self, sim):
-        pass
+        if self.flow is not None and self.schedule.due(sim.t):
+            if self.spin_up is None or sim.t + 1e-12 >= self.spin_up:
+                self._sample(sim)
+            else:
+                self.schedule.advance(sim.t)
 
     def flush(self, sim):
         if sim.is_root:
@@ -180,16 +222,19 @@ class WaveMeans:
         case = sim.case
         path = sim.out_dir / "mean.nc"
         tmp = _atomic(path)
-        means = [m.mean for m in (gauges, transect) if m is not None]
-        t0 = next((m.t0 for m in means if m.t0 is not None), None)
-        t1 = next((m.t1 for m in means if m.t1 is not None), None)
+        means = [m.mean for m in (gauges, transect) if m is not None] + (self.flow or [])
+        windows = [m.window() for m in means]
+        t0 = next((w[3] for w in windows if w[3] is not None), None)
+        t1 = next((w[4] for w in windows if w[4] is not None), None)
         t0 = self.spin_up if t0 is None else t0
         t1 = sim.t if t1 is None else t1
-        count = max((m.count for m in means), default=0)
+        count = int(max((w[0].max(initial=0) for w in windows), default=0))
+        period = case.output.mean.period
         with netCDF4.Dataset(tmp, "w", format="NETCDF4") as ds:
             attrs = global_attributes(case, sim.meta())
             attrs["comment"] = (f"wave averages over the window [{t0:g}, {t1:g}] s ({count} samples at the gauge rate "
-                                f"{case.output.gauges.dt:g} s), after the spin-up {self.spin_up:g} s")
+                                f"{case.output.gauges.dt:g} s), after the spin-up {self.spin_up:g} s"
+                                + (f", a whole number of periods T = {period:g} s" if period else ""))
             ds.setncatts(attrs)
             ds.createDimension("time", None)
             ds.createDimension("nv", 2)
@@ -215,6 +260,34 @@ class WaveMeans:
                     v = ds.createVariable(name, "f4", ("time",) + dims, fill_value=np.float32(np.nan))
                     v.setncatts({**a, "coordinates": coords.replace("time", "time elapsed_time", 1)})
                     v[0, ...] = data.astype(np.float32)
+
+            if self.flow is not None:
+                d = case.domain.dim
+                gdims = []
+                for name, ax in zip(AXES, self.axes):
+                    gname = f"grid_{name}"
+                    gdims.append(gname)
+                    ds.createDimension(gname, len(ax))
+                    v = ds.createVariable(gname, "f8", (gname,), fill_value=False)
+                    vertical = name == AXES[d - 1]
+                    v.setncatts({"units": "m", "axis": "Z" if vertical else name.upper(),
+                                 "long_name": f"{'height' if vertical else 'position'} {name} of the velocity grid",
+                                 **({"positive": "up"} if vertical else {"standard_name": f"projection_{name}_coordinate"})})
+                    v[:] = ax
+                dims = ("time",) + tuple(reversed(gdims))
+                vel = [("u_mean", "sea_water_x_velocity", "mean velocity along x (undertow)")]
+                if d == 3:
+                    vel += [("v_mean", "sea_water_y_velocity", "mean velocity along y"),
+                            ("w_mean", "upward_sea_water_velocity", "mean velocity along z (up)")]
+                else:
+                    vel += [("v_mean", "upward_sea_water_velocity", "mean velocity along y (up)")]
+                for (name, std, long), m in zip(vel, self.flow):
+                    mean, _ = m.values()
+                    v = ds.createVariable(name, "f4", dims, fill_value=np.float32(np.nan))
+                    v.setncatts({"standard_name": std, "long_name": long, "units": "m s-1", "cell_methods": "time: mean",
+                                 "coordinates": "elapsed_time",
+                                 "comment": "Eulerian mean over the wet samples (fluid_fraction >= the gauge threshold)"})
+                    v[0, ...] = mean.reshape(self.shape).astype(np.float32)
 
             if transect is not None:
                 ds.createDimension("x", len(transect.x))

@@ -20,7 +20,7 @@ def output_callbacks(case) -> list:
 
 def needs_cells(callbacks) -> bool:
     """Whether a callback samples the particles through the cell lists at the start."""
-    from .fields import Fields
+    from .fields import Fields, WaveMeans
     from .series import SeriesCallback
 
-    return any(isinstance(cb, (SeriesCallback, Fields)) for cb in callbacks)
+    return any(isinstance(cb, (SeriesCallback, Fields, WaveMeans)) for cb in callbacks)

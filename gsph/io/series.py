@@ -94,41 +94,65 @@ class Lines:
 
 
 class RunningMean:
-    """Sums of eta and eta^2 over the samples in the averaging window (kept in checkpoints)."""
+    """Sums of x and x^2 over the samples in the averaging window (kept in checkpoints). With a
+    wave `period`, the sums at the last whole period after spin_up are kept apart, and the
+    averages use those: the window is a whole number of periods. NaN samples (dry) are left
+    out point by point."""
 
-    def __init__(self, n: int, spin_up):
+    def __init__(self, n: int, spin_up, period=None):
         self.spin_up = spin_up
-        self.count = 0
+        self.period = period
+        self.count = np.zeros(n)
         self.s1 = np.zeros(n)
         self.s2 = np.zeros(n)
         self.t0 = None
         self.t1 = None
+        self.whole = None  # (count, s1, s2, t1, periods) at the last whole period
 
-    def add(self, t, eta):
+    def add(self, t, x):
         if self.spin_up is None or t + 1e-12 < self.spin_up:
             return
-        self.count += 1
-        self.s1 += eta
-        self.s2 += eta * eta
+        if self.period is not None:
+            k = int(np.floor((t - self.spin_up) / self.period + 1e-9))
+            done = 0 if self.whole is None else self.whole[4]
+            if k > done and self.t1 is not None:
+                # the window [spin_up, spin_up + k T]: the sums before this sample
+                self.whole = (self.count.copy(), self.s1.copy(), self.s2.copy(), self.t1, k)
+        x = np.asarray(x, float)
+        ok = np.isfinite(x)
+        self.count += ok
+        self.s1 += np.where(ok, x, 0.0)
+        self.s2 += np.where(ok, x * x, 0.0)
         self.t0 = t if self.t0 is None else self.t0
         self.t1 = t
 
+    def window(self):
+        """(count, s1, s2, t_first, t_last) of the averaging window."""
+        if self.period is not None and self.whole is not None:
+            c, s1, s2, t1, _ = self.whole
+            return c, s1, s2, self.t0, t1
+        return self.count, self.s1, self.s2, self.t0, self.t1
+
     def values(self):
-        if self.count == 0:
-            n = len(self.s1)
-            return np.full(n, np.nan), np.full(n, np.nan)
-        mean = self.s1 / self.count
-        var = np.maximum(self.s2 / self.count - mean * mean, 0.0)
+        c, s1, s2, _, _ = self.window()
+        with np.errstate(invalid="ignore", divide="ignore"):
+            mean = np.where(c > 0, s1 / np.maximum(c, 1), np.nan)
+            var = np.where(c > 0, np.maximum(s2 / np.maximum(c, 1) - mean * mean, 0.0), np.nan)
         return mean, var
 
     def state(self):
-        return {"count": self.count, "s1": self.s1.tolist(), "s2": self.s2.tolist(), "t0": self.t0, "t1": self.t1}
+        w = self.whole
+        return {"count": self.count.tolist(), "s1": self.s1.tolist(), "s2": self.s2.tolist(), "t0": self.t0,
+                "t1": self.t1, "whole": None if w is None else [w[0].tolist(), w[1].tolist(), w[2].tolist(), w[3], w[4]]}
 
     def restore(self, st):
-        self.count = int(st["count"])
+        self.count = np.asarray(st["count"], float)
         self.s1 = np.asarray(st["s1"], float)
         self.s2 = np.asarray(st["s2"], float)
         self.t0, self.t1 = st["t0"], st["t1"]
+        w = st.get("whole")
+        self.whole = None if w is None else (np.asarray(w[0], float), np.asarray(w[1], float),
+                                             np.asarray(w[2], float), w[3], int(w[4]))
 
 
 class SeriesCallback:
@@ -228,7 +252,7 @@ class Gauges(SeriesCallback):
     def __init__(self, case):
         super().__init__(case.output.gauges.dt)
         self.items = list(case.gauges)
-        self.mean = RunningMean(len(self.items), case.output.mean.spin_up)
+        self.mean = RunningMean(len(self.items), case.output.mean.spin_up, case.output.mean.period)
         self.csv = case.output.gauges.csv
 
     def build(self, sim):
@@ -370,7 +394,7 @@ class Transect(SeriesCallback):
         x0, x1, dx = case.output.transect.x
         n = int(math.floor((x1 - x0) / dx + 1e-9)) + 1
         self.x = x0 + dx * np.arange(n)
-        self.mean = RunningMean(n, case.output.mean.spin_up)
+        self.mean = RunningMean(n, case.output.mean.spin_up, case.output.mean.period)
 
     def build(self, sim):
         case = sim.case
