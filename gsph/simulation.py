@@ -280,6 +280,7 @@ class Simulation:
                 if self.stop_reason is not None:
                     break
             self.backend.synchronize()
+            ctl.close_bar()
             if self.stop_reason is None:
                 for cb in self.callbacks:
                     cb.finish(self)

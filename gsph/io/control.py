@@ -102,11 +102,23 @@ class RunControl:
             try:
                 from tqdm import tqdm
 
+                import shutil
+
+                # a terminal that reports no width (some ptys) would get an empty bar
+                size = shutil.get_terminal_size((100, 24))
                 self.bar = tqdm(total=sim.case.time.t_end, initial=sim.t, unit="s", unit_scale=False,
+                                ncols=size.columns or 100, nrows=size.lines or 24,
                                 bar_format="{l_bar}{bar}| t = {n:.4f}/{total:g} s [{elapsed}<{remaining}{postfix}]",
-                                leave=True, dynamic_ncols=True)
+                                leave=True)
             except ImportError:  # pragma: no cover - tqdm is a dependency
                 self.bar = None
+
+    def close_bar(self):
+        if self.bar is not None:
+            self.bar.n = min(self.sim.t, self.sim.case.time.t_end)
+            self.bar.refresh()
+            self.bar.close()
+            self.bar = None
 
     def end(self):
         sim = self.sim
@@ -114,9 +126,7 @@ class RunControl:
         for sig, old in self.old_handlers.items():
             signal.signal(sig, old)
         self.old_handlers = {}
-        if self.bar is not None:
-            self.bar.close()
-            self.bar = None
+        self.close_bar()
 
     def _handler(self, signum, frame):
         name = signal.Signals(signum).name
@@ -161,6 +171,7 @@ class RunControl:
                 sim.log(self.timing_summary())
         if flag:
             reason = _NAMES[flag]
+            self.close_bar()
             self.checkpoint(f"stop: {reason}")
             return reason
         due = (self.ck.every_steps is not None and sim.step % self.ck.every_steps == 0)
