@@ -152,3 +152,13 @@ def test_plot_writes_non_blank_pngs(run_dir, tmp_path):
     assert main(["plot", str(run_dir / "particles" / "particles_000000.nc"), "--color", "p",
                  "-o", str(tmp_path / "p.png")]) == 0
     assert mpimg.imread(tmp_path / "p.png")[..., :3].std() > 0.05
+
+
+def test_acdd_advice(run_dir):
+    """ACDD-1.3 is advice (OUTPUT.md): the only high-priority gaps left are variables that
+    have no CF standard name (eta_quality, fluid_fraction, run-up ...)."""
+    for name in ("gauges.nc", "fields/fields_000000.nc"):
+        ok, failed = compliance_errors(run_dir / name, "acdd:1.3", "normal")
+        high = [msgs for (n, msgs) in failed if any("missing the following attributes" in m for m in msgs)]
+        for msgs in high:
+            assert all("['standard_name']" in m for m in msgs), msgs

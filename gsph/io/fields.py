@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from . import sampling
-from .netcdf import _atomic, global_attributes, time_units
+from .netcdf import _atomic, acdd_roles, global_attributes, time_units
 
 AXES = ("x", "y", "z")
 
@@ -139,6 +139,7 @@ def write_fields(path, case, meta, t, axes, vals) -> Path:
                                   fill_value=np.float32(np.nan), chunksizes=chunks)
             v.setncatts({**a, "coordinates": "elapsed_time"})
             v[0, ...] = vals[..., c].astype(np.float32)
+        acdd_roles(ds)
     os.replace(tmp, path)
     return path
 
@@ -315,5 +316,6 @@ class WaveMeans:
                     gy[:] = [g.y for g in gauges.items]
                     coords += " station_y"
                 trio("gauge_", ("station",), coords, gauges.mean)
+            acdd_roles(ds)
         os.replace(tmp, path)
         return path

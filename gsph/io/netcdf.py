@@ -54,11 +54,35 @@ def global_attributes(case, meta: dict, feature_type: str | None = None) -> dict
         "c0": meta.get("c0", case.c0),
         "rho0": case.physics.rho0,
         "mpi_ranks": np.int32(meta.get("mpi_ranks", 1)),
+        "processing_level": "model output",
+        "standard_name_vocabulary": "CF Standard Name Table v93",
+        "time_coverage_start": case.case.reference_time,
         "total_fluid_volume_initial": meta.get("fluid_volume", 0.0),
     }
     if feature_type:
         attrs["featureType"] = feature_type
     return attrs
+
+
+def acdd_roles(ds) -> None:
+    """ACDD coverage_content_type of every variable of an open netCDF4 Dataset (advice of the
+    ACDD-1.3 check): coordinates, quality flags, static reference data and model results."""
+    coords = set()
+    for v in ds.variables.values():
+        coords.update(getattr(v, "coordinates", "").split())
+    for name, v in ds.variables.items():
+        if "coverage_content_type" in v.ncattrs():
+            continue
+        if name in coords or name in ds.dimensions or name == "time_bnds" or "axis" in v.ncattrs() \
+                or "cf_role" in v.ncattrs():
+            role = "coordinate"
+        elif "flag_values" in v.ncattrs() and "time" in v.dimensions:
+            role = "qualityInformation"
+        elif "time" not in v.dimensions:
+            role = "referenceInformation"
+        else:
+            role = "modelResult"
+        v.coverage_content_type = role
 
 
 def _atomic(path: Path):
@@ -137,6 +161,7 @@ def write_particles(path, state, t: float, case, meta: dict) -> Path:
         var.setncatts({"long_name": "particle kind", "flag_values": np.array([0, 1], np.int8),
                        "flag_meanings": "fluid fixed_boundary"})
         var[:] = kind.astype(np.int8)
+        acdd_roles(ds)
     os.replace(tmp, path)
     return path
 

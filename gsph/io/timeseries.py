@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .netcdf import global_attributes, time_units
+from .netcdf import acdd_roles, global_attributes, time_units
 
 F4_FILL = np.float32(9.96921e36)  # the netCDF default fill for floats, written explicitly
 
@@ -93,6 +93,7 @@ class SeriesFile:
             v = ds.createVariable(name, var.dtype, ("time",) + tuple(var.dims), zlib=True, complevel=1,
                                   shuffle=True, fill_value=fill, chunksizes=chunks)
             v.setncatts(var.attrs)
+        acdd_roles(ds)
 
     def create(self):
         """Write the header and the static variables (no records); replaces an old file."""
