@@ -89,6 +89,27 @@ def test_series_layout(run_dir):
     assert np.isnan(p.rho.isel(station=1)).all()  # not asked for
     m = xr.open_dataset(run_dir / "mean.nc")
     assert "eta_mean" in m and "gauge_hm0" in m and m.time_bnds.shape == (1, 2)
+    assert m.u_mean.dims == ("time", "grid_y", "grid_x") and np.isfinite(m.u_mean.values).any()
+
+
+def test_running_mean_over_whole_periods():
+    from gsph.io.series import RunningMean
+
+    T, dt = 2.0, 0.05
+    t = np.arange(0.0, 13.0 + 1e-9, dt)
+    eta = 0.01 + 0.05 * np.sin(2 * np.pi * t / T)
+    m = RunningMean(1, spin_up=3.0, period=T)
+    for tk, e in zip(t, eta):
+        m.add(tk, np.array([e]))
+    mean, var = m.values()
+    count, _, _, t0, t1 = m.window()
+    # [3, 13] holds 5 whole periods: the last sample at 13 starts the next one, so t1 < 13
+    assert t0 == pytest.approx(3.0) and t1 == pytest.approx(13.0 - dt)
+    assert mean[0] == pytest.approx(0.01, abs=1e-12) and var[0] == pytest.approx(0.05**2 / 2, rel=1e-9)
+    plain = RunningMean(1, spin_up=3.0)
+    for tk, e in zip(t, eta):
+        plain.add(tk, np.array([e]))
+    assert plain.window()[4] == pytest.approx(13.0)
 
 
 def test_csv_matches_netcdf(run_dir):
@@ -131,3 +152,13 @@ def test_plot_writes_non_blank_pngs(run_dir, tmp_path):
     assert main(["plot", str(run_dir / "particles" / "particles_000000.nc"), "--color", "p",
                  "-o", str(tmp_path / "p.png")]) == 0
     assert mpimg.imread(tmp_path / "p.png")[..., :3].std() > 0.05
+
+
+def test_acdd_advice(run_dir):
+    """ACDD-1.3 is advice (OUTPUT.md): the only high-priority gaps left are variables that
+    have no CF standard name (eta_quality, fluid_fraction, run-up ...)."""
+    for name in ("gauges.nc", "fields/fields_000000.nc"):
+        ok, failed = compliance_errors(run_dir / name, "acdd:1.3", "normal")
+        high = [msgs for (n, msgs) in failed if any("missing the following attributes" in m for m in msgs)]
+        for msgs in high:
+            assert all("['standard_name']" in m for m in msgs), msgs
