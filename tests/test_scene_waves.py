@@ -3,9 +3,10 @@
 
 These runs take 0.5-2 minutes each on two cores, so they run only with GSPH_TEST_SLOW=1. At the
 coarse spacing they use (d/8) gsph does not reach the 8 % / 5 % targets yet: measured on this
-branch, piston H / H_Biesel = 0.85-0.92 (crest to trough at 1-6 depths from the paddle, the
-same at d/12 and d/16: a generation deficit, not only resolution) and the solitary wave comes out
-at 0.65-0.8 of its amplitude, 0.90 of sqrt(g (d + A)). They are marked xfail (not strict) until
+branch, piston and flap crest-to-trough heights are 0.8-1.04 of Biesel's along the flume, about
+0.9 on average (a volume-based gauge gives 0.75-0.85, about the same at d/12 and d/16: a
+generation deficit, not only resolution); the solitary wave's peak is within 8 % of A at 1.5 m
+but it travels at 0.90 of sqrt(g (d + A)). They are marked xfail (not strict) until
 the boundary treatment (dynamic boundaries, artificial viscosity at the paddle and the bed) is
 improved; they pass as soon as the numbers do.
 """
@@ -76,7 +77,7 @@ def flume(motion, depth, length, dp, t_end, damping=None, c0=12.0, alpha=0.01):
     return case_from_dict(data)
 
 
-@pytest.mark.xfail(reason="coarse dp: H / H_Biesel = 0.85-0.92 measured (see the module docstring)", strict=False)
+@pytest.mark.xfail(reason="coarse dp: H / H_Biesel = 0.8-1.04 along the flume, about 0.9 on average (module docstring)", strict=False)
 @pytest.mark.parametrize("kind", ["piston", "flap"])
 def test_regular_waves_against_biesel(kind, single_thread):
     d, kh, H = 0.25, 1.0, 0.05
@@ -92,13 +93,17 @@ def test_regular_waves_against_biesel(kind, single_thread):
         motion = {"type": "flap_regular", "stroke": S, "period": T, "ramp": T, "hinge": [0.0, 0.0], "depth": d}
     case = flume(motion, d, 2.6, dp, 4.0, {"axis": "x", "start": 1.6, "end": 2.6, "strength": 3 * omega})
     sim = Simulation(case, backend=backends.CPU(), write_output=False, log=lambda m: None)
-    gauges = SurfaceGauges([0.6, 0.9], dp, d)
+    # five gauges over half a wavelength: their mean height is the incident one even if the
+    # sponge reflects a little (a partial standing wave modulates the height along the flume)
+    gauges = SurfaceGauges(list(np.linspace(0.7, 0.7 + 0.5 * 2 * math.pi / k, 5)), dp, d)
     sim.callbacks.append(gauges)
     sim.run(progress=False)
-    w = gauges.t > 2.2
-    heights = [np.ptp(gauges.eta[w, g]) for g in range(2)]
-    for h in heights:
-        assert abs(h / H - 1) < 0.08, (kind, heights, H)
+    # mean crest-to-trough height of the periods after the ramp has passed the gauges
+    heights = []
+    for g in range(5):
+        per = [np.ptp(gauges.eta[(gauges.t >= t0) & (gauges.t < t0 + T), g]) for t0 in np.arange(2.2, 4.0 - T, 0.25 * T)]
+        heights.append(float(np.mean(per)))
+    assert abs(np.mean(heights) / H - 1) < 0.08, (kind, heights, H)
 
 
 @pytest.mark.xfail(reason="coarse dp: amplitude 0.65-0.8 of A, celerity 0.90 of sqrt(g (d + A)) measured", strict=False)
