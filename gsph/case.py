@@ -177,6 +177,17 @@ class Motion(_Model):
         return _resolve_path(v, info)
 
 
+class Floating(_Model):
+    """A floating rigid body: 6 degrees of freedom (3 in 2D), orientation as a unit quaternion,
+    driven by gravity and the force and torque of the fluid on its particles."""
+
+    density: PositiveFloat | None = Field(None, description="Density of the body, kg/m^3 (mass = density x the exact volume of the shape; 2D: per metre of span).")
+    mass: PositiveFloat | None = Field(None, description="Mass of the body, kg (instead of density; 2D: kg per metre of span).")
+    inertia: Vector | None = Field(None, description="Principal moments of inertia about the centre of mass along the world axes at t = 0, kg m^2 (3D: [Ixx, Iyy, Izz], 2D: [Izz]); default: from the shape filled uniformly.")
+    center_of_mass: Vector | None = Field(None, description="Centre of mass at t = 0, m; default: the centroid of the shape.")
+    velocity: Vector | None = Field(None, description="Initial velocity, m/s (default at rest).")
+
+
 class Geometry(_Model):
     """One primitive and how it is filled."""
 
@@ -205,6 +216,7 @@ class Geometry(_Model):
     open_top: bool = Field(False, description="walls of a closed shape: leave out the part above its top (an open container).")
     surface: float | None = Field(None, description="fluid: level of the free surface for the hydrostatic initial density, m; default the top of the shape.")
     motion: Motion | None = Field(None, description="A prescribed motion: the solid (or walls) becomes a moving body.")
+    floating: Floating | None = Field(None, description="A floating rigid body (fill = 'solid' of a closed shape), moved by the fluid and gravity.")
 
     @field_validator("file")
     @classmethod
@@ -381,6 +393,21 @@ class Case(_Model):
                 if g.fill == "fluid":
                     problems.append(f"{at}.motion: only a solid or walls can move (fill = {g.fill!r})")
                 problems.extend(_motion_problems(f"{at}.motion", g.motion, d))
+            fl = g.floating
+            if fl is not None:
+                if g.motion is not None:
+                    problems.append(f"{at}.floating: a body either floats or follows a motion, not both")
+                if g.fill != "solid" or g.shape in SURFACE_SHAPES:
+                    problems.append(f"{at}.floating: only a closed solid can float (shape {g.shape!r}, fill {g.fill!r})")
+                if (fl.density is None) == (fl.mass is None):
+                    problems.append(f"{at}.floating: give density or mass (exactly one)")
+                n_i = 3 if d == 3 else 1
+                if fl.inertia is not None and (len(fl.inertia) != n_i or any(not x > 0 for x in fl.inertia)):
+                    problems.append(f"{at}.floating.inertia: {n_i} positive principal moment(s) in {d}D, got {fl.inertia!r}")
+                for p in ("center_of_mass", "velocity"):
+                    v = getattr(fl, p)
+                    if v is not None and len(v) != d:
+                        problems.append(f"{at}.floating.{p}: expected {d} components for a {d}D case, got {len(v)} ({v!r})")
         for k, z in enumerate(self.damping):
             at = f"damping.{k}"
             if "xyz".index(z.axis) >= d:

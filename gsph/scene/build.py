@@ -26,6 +26,10 @@ class Body:
     pid_start: int             # its particles have ids pid_start .. pid_start + count - 1
     count: int
     ref: np.ndarray            # (count, dim) initial positions, by id
+    floating: object = None    # gsph.case.Floating, or None for a prescribed motion
+    mass: float = 0.0          # floating: mass, centre of mass (3), inertia about it (3x3)
+    com: np.ndarray = None
+    inertia: np.ndarray = None
 
 
 @dataclass
@@ -118,20 +122,27 @@ def build_scene(case) -> Scene:
             pts = shape.fill_walls(dp, layers, gm.open_top)
         if len(pts) == 0:
             raise ValueError(f"geometry {gm.name or gm.shape!r}: no particle at dp = {dp:g} (the shape is smaller than the spacing)")
-        if gm.motion is not None:
-            moving.append((gm, pts))
+        if gm.motion is not None or gm.floating is not None:
+            moving.append((gm, shape, pts))
         else:
             walls.append(pts)
     wall = np.concatenate(walls) if walls else np.zeros((0, d))
     n_fixed = len(wall)
     bodies = []
     pid = len(fluid) + n_fixed
-    for b, (gm, pts) in enumerate(moving):
-        bodies.append(Body(index=b, name=gm.name or f"body{b}", motion=gm.motion, pid_start=pid,
-                           count=len(pts), ref=pts.copy()))
+    # prescribed motions first, then floating bodies
+    moving.sort(key=lambda item: item[0].floating is not None)
+    for b, (gm, shape, pts) in enumerate(moving):
+        body = Body(index=b, name=gm.name or f"body{b}", motion=gm.motion, pid_start=pid,
+                    count=len(pts), ref=pts.copy(), floating=gm.floating)
+        if gm.floating is not None:
+            from .floating import mass_properties
+
+            body.mass, body.com, body.inertia = mass_properties(shape, dp, d, gm.floating)
+        bodies.append(body)
         pid += len(pts)
     if moving:
-        wall = np.concatenate([wall] + [p for _, p in moving])
+        wall = np.concatenate([wall] + [p for _, _, p in moving])
 
     # hydrostatic density: fluid below the top of its piece; walls below the fluid above them
     depth_f = np.maximum(top - fluid[:, v], 0.0)
@@ -159,7 +170,7 @@ def build_scene(case) -> Scene:
     if bodies:
         from .motion import swept_points
 
-        reach_pos = np.concatenate([pos, swept_points(bodies, d, case.time.t_end, g)])
+        reach_pos = np.concatenate([pos, swept_points([b for b in bodies if b.motion is not None], d, case.time.t_end, g)])
     lo, hi = domain_box(case, reach_pos)
     return Scene(state=state, lo=lo, hi=hi, n_fluid=len(fluid), n_wall=len(wall),
                  fluid_volume=len(fluid) * dp**d, bodies=bodies, n_moving=n_moving)

@@ -2,12 +2,13 @@
 
 A body moves rigidly: a particle with initial position p0 is at
 
-    p(t) = h + d(t) + R(theta(t)) (p0 - h),      v(t) = u(t) + omega(t) a x R(theta) (p0 - h)
+    p(t) = h + d(t) + R(theta(t)) (p0 - h),      v(t) = u(t) + w(t) x R(theta) (p0 - h)
 
-with d the translation (u = d'), R the rotation by theta about the fixed unit axis a through the
-hinge point h (omega = theta'). The laws (:func:`make_law`) are named types with parameters, no
+with d the translation (u = d'), R the rotation by theta about the unit axis a through the
+hinge point h, w the angular velocity (a theta' for a fixed axis; any vector for a floating body,
+see :mod:`gsph.scene.floating`). The laws (:func:`make_law`) are named types with parameters, no
 expressions; each gives (d, u, theta, omega) at a time t on the host, from a few scalars. Every
-step the host packs 16 numbers per body, and one per-particle function (:func:`make_move_body`,
+step the host packs 20 numbers per body, and one per-particle function (:func:`make_move_body`,
 compiled for the backend like the rest of the physics) sets the positions and velocities of the
 body's particles on the backend from their initial positions. The force pass then sees each
 moving particle's velocity in velr (continuity and viscosity terms).
@@ -24,8 +25,8 @@ import math
 import numpy as np
 
 MOVING = 2
-NB = 16   # numbers per body: d(3) u(3) cos sin omega axis(3) hinge(3) pad
-B_D, B_U, B_COS, B_SIN, B_OMEGA, B_AXIS, B_HINGE = 0, 3, 6, 7, 8, 9, 12
+NB = 20   # numbers per body: d(3) u(3) cos sin pad axis(3) hinge(3) w(3) pad
+B_D, B_U, B_COS, B_SIN, B_AXIS, B_HINGE, B_W = 0, 3, 6, 7, 9, 12, 15
 
 
 # --------------------------------------------------------------------------- wave theory
@@ -278,16 +279,16 @@ def make_law(m, dim, g=9.81) -> Law:
 
 
 def body_numbers(law: Law, t: float) -> np.ndarray:
-    """The 16 numbers of one body at time t (float64)."""
+    """The NB numbers of one body at time t (float64)."""
     d, u, th, om = law(t)
     out = np.zeros(NB)
     out[B_D:B_D + 3] = d
     out[B_U:B_U + 3] = u
     out[B_COS] = math.cos(th)
     out[B_SIN] = math.sin(th)
-    out[B_OMEGA] = om
     out[B_AXIS:B_AXIS + 3] = law.axis
     out[B_HINGE:B_HINGE + 3] = law.hinge
+    out[B_W:B_W + 3] = om * np.asarray(law.axis, float)
     return out
 
 
@@ -317,7 +318,8 @@ def make_move_body(F, jit=lambda f: f):
     I0 = np.int64(0)
     D0 = np.uint32(B_D); D1 = np.uint32(B_D + 1); D2 = np.uint32(B_D + 2)
     V0 = np.uint32(B_U); V1 = np.uint32(B_U + 1); V2 = np.uint32(B_U + 2)
-    C = np.uint32(B_COS); S = np.uint32(B_SIN); W = np.uint32(B_OMEGA)
+    C = np.uint32(B_COS); S = np.uint32(B_SIN)
+    W0 = np.uint32(B_W); W1 = np.uint32(B_W + 1); W2 = np.uint32(B_W + 2)
     A0 = np.uint32(B_AXIS); A1 = np.uint32(B_AXIS + 1); A2 = np.uint32(B_AXIS + 2)
     H0 = np.uint32(B_HINGE); H1 = np.uint32(B_HINGE + 1); H2 = np.uint32(B_HINGE + 2)
 
@@ -341,10 +343,10 @@ def make_move_body(F, jit=lambda f: f):
         posm[i, U0] = hx + bodyp[b, D0] + rx
         posm[i, U1] = hy + bodyp[b, D1] + ry
         posm[i, U2] = hz + bodyp[b, D2] + rz
-        om = bodyp[b, W]
-        velr[i, U0] = bodyp[b, V0] + om * (ay * rz - az * ry)
-        velr[i, U1] = bodyp[b, V1] + om * (az * rx - ax * rz)
-        velr[i, U2] = bodyp[b, V2] + om * (ax * ry - ay * rx)
+        wx = bodyp[b, W0]; wy = bodyp[b, W1]; wz = bodyp[b, W2]
+        velr[i, U0] = bodyp[b, V0] + (wy * rz - wz * ry)
+        velr[i, U1] = bodyp[b, V1] + (wz * rx - wx * rz)
+        velr[i, U2] = bodyp[b, V2] + (wx * ry - wy * rx)
 
     return jit(move_body)
 
@@ -369,12 +371,17 @@ class Motions:
     def __init__(self, sim):
         scene = sim.scene
         self.bodies = scene.bodies
-        self.laws = [make_law(b.motion, sim.case.domain.dim, float(np.linalg.norm(sim.case.gravity)))
-                     for b in self.bodies]
+        dim = sim.case.domain.dim
+        g = float(np.linalg.norm(sim.case.gravity))
+        self.laws = [make_law(b.motion, dim, g) if b.floating is None else None for b in self.bodies]
+        self.rigid = {}
+        if any(b.floating is not None for b in self.bodies):
+            from .floating import RigidBody
+
+            self.rigid = {b.index: RigidBody(b, dim, sim.case.gravity) for b in self.bodies if b.floating is not None}
         b = sim.backend
         F = sim.kernels.F
         self.F = F
-        dim = sim.case.domain.dim
         pid0 = self.bodies[0].pid_start
         nref = sum(x.count for x in self.bodies)
         ref = np.zeros((nref, 4), F)
@@ -392,10 +399,21 @@ class Motions:
         self.backend = b
         self.launch = _launcher(b, F)
         self.t_set = None
+        self.t_prev = 0.0
+        self.forces = None
+        if self.rigid:
+            from .floating import FloatingForces
+
+            self.forces = FloatingForces(sim, self.pid0, self.nref, refbody, self.ref, self.refbody, len(self.bodies))
 
     def apply(self, sim, t):
+        row = np.zeros(NB)
         for k, law in enumerate(self.laws):
-            self.host[k] = body_numbers(law, t)
+            if law is not None:
+                self.host[k] = body_numbers(law, t)
+            else:
+                self.rigid[k].numbers(row)
+                self.host[k] = row
         if hasattr(self.bodyp, "copy_to_device"):
             self.bodyp.copy_to_device(self.host)
         else:
@@ -405,7 +423,20 @@ class Motions:
                     self.pid0, self.nref)
         self.t_set = t
 
+    def advance_floating(self, sim):
+        """Sum the fluid's force and torque on each floating body and move it over the step."""
+        dt = sim.t - self.t_prev
+        if not self.rigid or dt <= 0:
+            return
+        com = np.zeros((len(self.bodies), 3))
+        for k, rb in self.rigid.items():
+            com[k] = rb.X
+        sums = self.forces.sums_per_body(sim, com)
+        for k, rb in self.rigid.items():
+            rb.advance(dt, sums[k, :3], sums[k, 3:])
+
     def start(self, sim):
+        self.t_prev = sim.t
         self.apply(sim, sim.t)
 
     def before_step(self, sim):
@@ -413,6 +444,8 @@ class Motions:
             self.apply(sim, sim.t)
 
     def after_step(self, sim):
+        self.advance_floating(sim)
+        self.t_prev = sim.t
         self.apply(sim, sim.t)
 
     def finish(self, sim):

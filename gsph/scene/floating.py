@@ -1,0 +1,273 @@
+"""Floating rigid bodies: 6 degrees of freedom (3 in 2D), orientation as a unit quaternion
+(Euler parameters), driven by gravity and the fluid.
+
+Each step, after the integrator:
+
+1. on the backend, each particle of a body gathers the force of its fluid neighbours on it,
+   f_i = -m_i sum_j m_j (p_i / rho_i^2 + p_j / rho_j^2 + Pi_ij) grad_i W_ij (the same pair terms
+   the fluid feels from it, with the opposite sign, so momentum is exchanged exactly);
+2. the forces and torques about each body's centre of mass are summed per body on the backend
+   (numpy on the CPU, atomics on the GPU), and only those 6 numbers per body reach the host;
+3. the host integrates each body over the step (semi-implicit Euler: velocity, then position;
+   angular momentum in the world frame with I_world = R I_0 R^T; quaternion q <- q + dt/2 (0, w) q,
+   normalised);
+4. the moving-body function of :mod:`gsph.scene.motion` places the particles and sets their
+   velocities from (centre of mass, quaternion, velocity, angular velocity).
+
+The coupling is explicit (the body's force of step n moves it in step n + 1's positions); light
+bodies (density well below the fluid's) may need a smaller cfl. Not yet: contact between bodies
+and walls (a body is kept off a wall only by the fluid between them).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import cuda  # module level: the CUDA simulator swaps this global inside kernels
+
+from ..physics.eos import make_tait
+from ..physics.kernels import make_kernel
+from ..physics.viscosity import make_viscosity
+
+FLUID = 0
+MOVING = 2
+
+
+def mass_properties(shape, dp, dim, fl):
+    """(mass, centre of mass (3), inertia about it (3x3, world axes at t = 0)) of a body filled
+    uniformly (or as given)."""
+    V = shape.volume()
+    full = shape.fill_solid(0.5 * dp, None)
+    if len(full) == 0:
+        raise ValueError(f"floating {shape.name}: no particle at dp = {dp:g}")
+    M = fl.mass if fl.mass is not None else fl.density * V
+    com = np.zeros(3)
+    com[:dim] = fl.center_of_mass if fl.center_of_mass is not None else full.mean(axis=0)
+    r = np.zeros((len(full), 3))
+    r[:, :dim] = full - com[:dim]
+    dm = M / len(full)
+    I = dm * (np.eye(3) * (r * r).sum() - r.T @ r)
+    if fl.inertia is not None:
+        I = np.diag(fl.inertia) if dim == 3 else np.diag([1.0, 1.0, fl.inertia[0]])
+    if dim == 2:
+        I[:2, :] = 0.0; I[:, :2] = 0.0
+        I[0, 0] = I[1, 1] = 1.0          # unused: a 2D body turns about z only
+    return float(M), com, I
+
+
+def make_body_force(phys, jit=lambda f: f):
+    """body_force(i, posm, velr, kind, cellid, offset, gridn, prm, bf): force of the fluid on
+    particle i of a body (kind 2) into bf[i, 0:3]; other particles get zero."""
+    from ..pairs import P_ALPHA, P_B, P_BETA, P_C0, P_EPS2, P_ETA2, P_GNORM, P_H, P_INV_H, P_INV_RHO0, P_SUPPORT2
+
+    F = phys.float_type
+    ZERO = F(0.0)
+    U0 = np.uint32(0); U1 = np.uint32(1); U2 = np.uint32(2); U3 = np.uint32(3)
+    I0 = np.int32(0); I1 = np.int32(1)
+    THREE_D = phys.dim == 3
+    VISCOSITY = phys.viscosity != "none"
+    FLUID_K = np.uint8(FLUID); MOVING_K = np.uint8(MOVING)
+    w, dw = make_kernel(phys.kernel, F, jit)
+    pressure = make_tait(F, phys.gamma, jit)
+    visc = make_viscosity(phys.viscosity, F, jit)
+
+    def body_force(i, posm, velr, kind, cellid, offset, gridn, prm, bf):
+        bf[i, U0] = ZERO; bf[i, U1] = ZERO; bf[i, U2] = ZERO
+        if kind[i] != MOVING_K:
+            return
+        h = prm[P_H]; inv_h = prm[P_INV_H]; gnorm = prm[P_GNORM]
+        support2 = prm[P_SUPPORT2]; eps2 = prm[P_EPS2]; inv_rho0 = prm[P_INV_RHO0]; B = prm[P_B]
+        c0 = prm[P_C0]; alpha = prm[P_ALPHA]; beta = prm[P_BETA]; eta2 = prm[P_ETA2]
+        xi = posm[i, U0]; yi = posm[i, U1]; zi = posm[i, U2]; mi = posm[i, U3]
+        ui = velr[i, U0]; vi = velr[i, U1]; wi = velr[i, U2]; rhoi = velr[i, U3]
+        pri = pressure(rhoi, inv_rho0, B) / (rhoi * rhoi)
+        unx = np.uint32(gridn[U0]); uny = np.uint32(gridn[U1])
+        c = np.uint32(cellid[i])
+        rest = np.uint32(c // unx)
+        cx = np.int32(c - rest * unx)
+        cz_u = np.uint32(rest // uny)
+        cy = np.int32(rest - cz_u * uny); cz = np.int32(cz_u)
+        nx = np.int32(unx); ny = np.int32(uny); nz = np.int32(gridn[U2])
+        x0 = np.int32(max(cx - I1, I0)); x1 = np.int32(min(cx + I1, nx - I1))
+        y0 = np.int32(max(cy - I1, I0)); y1 = np.int32(min(cy + I1, ny - I1))
+        if THREE_D:
+            z0 = np.int32(max(cz - I1, I0)); z1 = np.int32(min(cz + I1, nz - I1))
+        else:
+            z0 = cz; z1 = cz
+        fx = ZERO; fy = ZERO; fz = ZERO
+        zz = z0
+        while zz <= z1:
+            yy = y0
+            while yy <= y1:
+                row = np.uint32((zz * ny + yy) * nx)
+                j = np.uint32(offset[np.uint32(row + np.uint32(x0))])
+                je = np.uint32(offset[np.uint32(row + np.uint32(x1) + U1)])
+                while j < je:
+                    if kind[j] == FLUID_K:
+                        rx = xi - posm[j, U0]; ry = yi - posm[j, U1]; rz = zi - posm[j, U2]
+                        r2 = rx * rx + ry * ry + rz * rz
+                        if r2 < support2 and r2 > eps2:
+                            r = math.sqrt(r2)
+                            fgrad = gnorm * dw(r * inv_h) / r
+                            mj = posm[j, U3]; rhoj = velr[j, U3]
+                            pij = pri + pressure(rhoj, inv_rho0, B) / (rhoj * rhoj)
+                            if VISCOSITY:
+                                vr = (ui - velr[j, U0]) * rx + (vi - velr[j, U1]) * ry + (wi - velr[j, U2]) * rz
+                                pij += visc(vr, r2, rhoi, rhoj, h, c0, alpha, beta, eta2)
+                            s = -mi * mj * pij * fgrad
+                            fx += s * rx; fy += s * ry; fz += s * rz
+                    j = np.uint32(j + U1)
+                yy = np.int32(yy + I1)
+            zz = np.int32(zz + I1)
+        bf[i, U0] = fx; bf[i, U1] = fy; bf[i, U2] = fz
+
+    return jit(body_force)
+
+
+_COMPILED: dict = {}
+
+
+def _cuda_reduce():
+    @cuda.jit
+    def reduce_kernel(posm, kind, pid, bf, refbody, pid0, nref, com, sums):
+        i = cuda.grid(1)
+        if i < posm.shape[0] and kind[i] == np.uint8(MOVING):
+            k = pid[i] - pid0
+            if k >= 0 and k < nref:
+                b = refbody[k]
+                fx = bf[i, 0]; fy = bf[i, 1]; fz = bf[i, 2]
+                rx = posm[i, 0] - com[b, 0]; ry = posm[i, 1] - com[b, 1]; rz = posm[i, 2] - com[b, 2]
+                cuda.atomic.add(sums, (b, 0), fx)
+                cuda.atomic.add(sums, (b, 1), fy)
+                cuda.atomic.add(sums, (b, 2), fz)
+                cuda.atomic.add(sums, (b, 3), ry * fz - rz * fy)
+                cuda.atomic.add(sums, (b, 4), rz * fx - rx * fz)
+                cuda.atomic.add(sums, (b, 5), rx * fy - ry * fx)
+
+    return reduce_kernel
+
+
+def quat_mul(a, b):
+    w1, x1, y1, z1 = a
+    w2, x2, y2, z2 = b
+    return np.array([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+                     w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])
+
+
+def quat_matrix(q):
+    w, x, y, z = q
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+
+
+class RigidBody:
+    """Host state of one floating body: centre of mass X, velocity V, quaternion q, angular
+    velocity w (world frame); mass M and inertia I0 (world axes at t = 0)."""
+
+    def __init__(self, body, dim, gravity):
+        self.dim = dim
+        self.M = body.mass
+        self.I0 = body.inertia
+        self.X0 = body.com.copy()
+        self.X = body.com.copy()
+        self.V = np.zeros(3)
+        if body.floating.velocity is not None:
+            self.V[:dim] = body.floating.velocity
+        self.q = np.array([1.0, 0.0, 0.0, 0.0])
+        self.w = np.zeros(3)
+        self.g = np.zeros(3)
+        self.g[:dim] = gravity
+        self.force = np.zeros(3)
+        self.torque = np.zeros(3)
+
+    def advance(self, dt, force, torque):
+        self.force, self.torque = force, torque
+        self.V = self.V + dt * (force / self.M + self.g)
+        self.X = self.X + dt * self.V
+        if self.dim == 2:
+            self.V[2] = 0.0; self.X[2] = self.X0[2]
+            self.w = np.array([0.0, 0.0, self.w[2] + dt * torque[2] / self.I0[2, 2]])
+        else:
+            R = quat_matrix(self.q)
+            Iw = R @ self.I0 @ R.T
+            L = Iw @ self.w + dt * torque
+            self.w = np.linalg.solve(Iw, L)
+        dq = quat_mul(np.array([0.0, *self.w]), self.q)
+        self.q = self.q + 0.5 * dt * dq
+        self.q /= np.linalg.norm(self.q)
+
+    def numbers(self, out):
+        """The moving-body numbers (see gsph.scene.motion): hinge = X0, d = X - X0, rotation
+        by q as an angle about an axis, u = V, w."""
+        from .motion import B_AXIS, B_COS, B_D, B_HINGE, B_SIN, B_U, B_W
+
+        w_, v = self.q[0], self.q[1:]
+        s = np.linalg.norm(v)
+        angle = 2.0 * math.atan2(s, w_)
+        axis = v / s if s > 1e-15 else np.array([0.0, 0.0, 1.0])
+        out[:] = 0.0
+        out[B_D:B_D + 3] = self.X - self.X0
+        out[B_U:B_U + 3] = self.V
+        out[B_COS] = math.cos(angle)
+        out[B_SIN] = math.sin(angle)
+        out[B_AXIS:B_AXIS + 3] = axis
+        out[B_HINGE:B_HINGE + 3] = self.X0
+        out[B_W:B_W + 3] = self.w
+
+    def euler_deg(self):
+        """Roll, pitch, yaw (about x, y, z; R = Rz Ry Rx), degrees."""
+        R = quat_matrix(self.q)
+        pitch = -math.asin(max(-1.0, min(1.0, R[2, 0])))
+        roll = math.atan2(R[2, 1], R[2, 2])
+        yaw = math.atan2(R[1, 0], R[0, 0])
+        return np.degrees([roll, pitch, yaw])
+
+
+class FloatingForces:
+    """The backend side: per-particle forces and their sums per body."""
+
+    def __init__(self, sim, pid0, nref, refbody_host, ref_dev, refbody_dev, nbodies):
+        b = sim.backend
+        F = sim.kernels.F
+        key = (repr(b), sim.phys)
+        if key not in _COMPILED:
+            fn = make_body_force(sim.phys, lambda f: b.jit(f, fastmath=False))
+            _COMPILED[key] = b.launcher(fn)
+        self.launch = _COMPILED[key]
+        self.backend = b
+        self.F = F
+        self.bf = b.zeros((sim.ws.n, 4), F)
+        self.pid0, self.nref = pid0, nref
+        self.refbody_host = refbody_host
+        self.refbody = refbody_dev
+        self.nb = nbodies
+        if b.name == "cuda":
+            self.reduce_kernel = _cuda_reduce()
+            self.sums = b.zeros((nbodies, 6), F)
+            self.com = b.zeros((nbodies, 3), F)
+
+    def sums_per_body(self, sim, com):
+        """(nbodies, 6): force and torque about com (nbodies, 3) of the fluid on each body."""
+        ws = sim.ws
+        s = ws.state
+        self.launch(ws.n, s.posm, s.velr, s.kind, ws.cellid, ws.offset, ws.gridn, ws.prm, self.bf)
+        if self.backend.name == "cuda":
+            self.sums.copy_to_device(np.zeros((self.nb, 6), self.F))
+            self.com.copy_to_device(com.astype(self.F))
+            n = ws.n
+            self.reduce_kernel[(n + 127) // 128, 128](s.posm, s.kind, s.pid, self.bf, self.refbody,
+                                                       self.pid0, self.nref, self.com, self.sums)
+            return self.sums.copy_to_host().astype(float)
+        m = s.kind == MOVING
+        k = s.pid[m] - self.pid0
+        ok = (k >= 0) & (k < self.nref)
+        idx = np.flatnonzero(m)[ok]
+        body = self.refbody_host[k[ok]]
+        f = self.bf[idx, :3].astype(float)
+        r = s.posm[idx, :3].astype(float) - com[body]
+        out = np.zeros((self.nb, 6))
+        np.add.at(out[:, :3], body, f)
+        np.add.at(out[:, 3:], body, np.cross(r, f))
+        return out

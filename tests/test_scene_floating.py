@@ -1,0 +1,138 @@
+"""Floating rigid bodies: mass properties, the rigid-body integrator, fluid forces on both
+backends, a box floating in still water."""
+
+import math
+
+import numpy as np
+import pytest
+
+from gsph import backend as backends
+from gsph.case import case_from_dict
+from gsph.scene import geometry as G
+from gsph.scene.floating import RigidBody, mass_properties, quat_matrix
+from gsph.simulation import Simulation
+
+
+@pytest.fixture
+def single_thread():
+    import numba
+
+    n = numba.get_num_threads()
+    numba.set_num_threads(1)
+    yield
+    numba.set_num_threads(n)
+
+
+def _fl(**kw):
+    from gsph.case import Floating
+
+    return Floating.model_validate(kw)
+
+
+def test_mass_properties_of_shapes():
+    M, com, I = mass_properties(G.Box(3, [0.2, 0.1, 0.3], [1.0, 2.0, 3.0], G.rotation_matrix(3, 90.0, [0, 0, 1])), 0.01, 3, _fl(density=500.0))
+    assert abs(M - 500 * 0.006) < 1e-12
+    assert np.allclose(com, [1, 2, 3], atol=1e-9)
+    # rotated 90 deg about z: the x and y extents swap
+    a, b, c = 0.1, 0.2, 0.3
+    want = M / 12 * np.array([b * b + c * c, a * a + c * c, a * a + b * b])
+    assert np.allclose(np.diag(I), want, rtol=0.02) and np.allclose(I - np.diag(np.diag(I)), 0, atol=1e-12 * M)
+    M, com, I = mass_properties(G.Sphere(3, 0.05, [0.0, 0.0, 0.0]), 0.005, 3, _fl(density=600.0))
+    assert abs(M - 600 * 4 / 3 * math.pi * 0.05 ** 3) < 1e-12
+    assert np.allclose(np.diag(I), 0.4 * M * 0.05 ** 2, rtol=0.03)
+    M, com, I = mass_properties(G.Cone(3, 0.08, 0.0, 0.2, [0.0, 0.0, 0.0]), 0.004, 3, _fl(mass=2.0))
+    assert abs(com[2] - 0.05) < 0.002          # a sharp cone's centroid: a quarter of its height
+    M, com, I = mass_properties(G.Box(2, [0.2, 0.1], [0.4, 0.3]), 0.005, 2, _fl(density=500.0))
+    assert abs(M - 10.0) < 1e-12 and abs(I[2, 2] / (M * (0.04 + 0.01) / 12) - 1) < 0.02
+
+
+class _Body:
+    def __init__(self, dim, I, vel=None):
+        self.mass = 2.0
+        self.inertia = I
+        self.com = np.array([0.1, 0.2, 0.0 if dim == 2 else 0.3])
+        self.floating = _fl(mass=2.0, velocity=vel)
+
+
+def test_rigid_body_integrator():
+    # free fall: semi-implicit Euler, exact velocity, position to O(dt)
+    rb = RigidBody(_Body(3, np.diag([1.0, 2.0, 3.0]), vel=[1.0, 0.0, 0.0]), 3, (0.0, 0.0, -9.81))
+    dt, n = 1e-4, 2000
+    for _ in range(n):
+        rb.advance(dt, np.zeros(3), np.zeros(3))
+    t = dt * n
+    assert np.allclose(rb.V, [1.0, 0.0, -9.81 * t])
+    assert np.allclose(rb.X, [0.1 + t, 0.2, 0.3 - 0.5 * 9.81 * t * t], atol=2 * 9.81 * t * dt)
+    # a force through the centre of mass: no rotation
+    assert np.allclose(rb.q, [1, 0, 0, 0])
+    # torque-free spin about a principal axis: constant rate, unit quaternion, the right angle
+    rb = RigidBody(_Body(3, np.diag([1.0, 2.0, 3.0])), 3, (0.0, 0.0, 0.0))
+    rb.w = np.array([0.0, 0.0, 2.0])
+    for _ in range(1000):
+        rb.advance(1e-3, np.zeros(3), np.zeros(3))
+    assert abs(np.linalg.norm(rb.q) - 1) < 1e-12
+    assert np.allclose(rb.w, [0, 0, 2.0])
+    assert np.allclose(quat_matrix(rb.q) @ [1, 0, 0], [math.cos(2.0), math.sin(2.0), 0], atol=2e-3)
+    # a torque spins it up: I dw/dt = tau
+    rb = RigidBody(_Body(2, np.diag([1.0, 1.0, 0.5])), 2, (0.0, -9.81))
+    rb.advance(0.01, np.array([0.0, 2 * 9.81, 0.0]), np.array([0.0, 0.0, 1.0]))
+    assert np.allclose(rb.V, 0.0) and abs(rb.w[2] - 0.02) < 1e-15
+    assert abs(rb.euler_deg()[2] - math.degrees(0.01 * 0.02)) < 1e-9
+
+
+def floating_box_case(dp, t_end, density=500.0, tilt=0.0):
+    d, B, H = 0.3, 0.2, 0.1
+    draft = density / 1000.0 * H
+    return case_from_dict({
+        "schema_version": 1, "case": {"name": "float2d"}, "domain": {"dim": 2},
+        "tank": {"lo": [0.0, 0.0], "hi": [0.8, 0.6]}, "fluid": [{"lo": [0.0, 0.0], "hi": [0.8, d]}],
+        "geometry": [{"name": "box", "shape": "box", "fill": "solid", "center": [0.4, d - draft + 0.5 * H],
+                      "size": [B, H], "rotation": {"angle_deg": tilt}, "floating": {"density": density}}],
+        "sph": {"dp": dp}, "time": {"t_end": t_end},
+        "physics": {"precision": "double", "diffusion": "molteni", "alpha": 0.05}})
+
+
+def test_fluid_force_on_a_body_same_on_both_backends():
+    """Sum of the fluid's force and torque on a body: CPU njit and CUDA (simulator) agree."""
+    case = floating_box_case(0.05, 0.01)
+    sums = []
+    for b in (backends.CPU(), backends.CUDA()):
+        sim = Simulation(case, backend=b, write_output=False, log=lambda m: None)
+        sim.sort()
+        mot = sim.callbacks[0]
+        com = np.array([mot.rigid[0].X])
+        sums.append(mot.forces.sums_per_body(sim, com)[0])
+    assert np.allclose(sums[0], sums[1], rtol=1e-9, atol=1e-9)
+    # at rest at its draft the hydrostatic pressure carries it, and no torque
+    W = 10.0 * 9.81
+    assert abs(sums[0][1] / W - 1) < 0.5 and abs(sums[0][0]) < 0.1 * W and abs(sums[0][5]) < 0.05 * W * 0.1
+
+
+def test_floating_box_stays_afloat_upright(single_thread):
+    """A box of density 0.5 rho_w released at its draft, coarse (H = 8 dp): it floats, a little
+    high (dynamic boundaries keep the fluid about half a dp off the body: the draft here is
+    within 20 %, see test_scene_waves for the 5 % target at a finer dp), and stays upright."""
+    case = floating_box_case(0.0125, 0.15)
+    sim = Simulation(case, backend=backends.CPU(), write_output=False, log=lambda m: None)
+    rb = sim.callbacks[0].rigid[0]
+    rolls, drafts = [], []
+
+    class Rec:
+        def start(self, sim):
+            pass
+
+        def after_step(self, sim):
+            rolls.append(rb.euler_deg()[2])
+            drafts.append(0.3 - (rb.X[1] - 0.05))
+
+        def finish(self, sim):
+            pass
+
+    sim.callbacks.append(Rec())
+    sim.run(progress=False)
+    assert abs(np.mean(drafts[len(drafts) // 2:]) / 0.05 - 1) < 0.2, drafts[-1]
+    assert np.max(np.abs(rolls)) < 5.0
+    # the particles follow the body
+    h = sim.host_state()
+    m = h.kind == 2
+    assert np.allclose(h.posm[m, :2].mean(axis=0), rb.X[:2], atol=0.5 * 0.0125)
