@@ -125,7 +125,7 @@ def test_goring_solitary_wave(single_thread):
     assert abs(c / math.sqrt(9.81 * (d + A)) - 1) < 0.05, c
 
 
-@pytest.mark.xfail(reason="dynamic boundaries keep the fluid ~0.6 dp off the body: draft 0.84 of H/2 at H = 8 dp, 0.80-0.86 at H = 10 dp", strict=False)
+@pytest.mark.xfail(reason="dynamic boundaries keep the fluid ~0.6 dp off the body: draft 0.80-0.86 of H/2 at H = 8-10 dp (runs of 0.3-0.5 s)", strict=False)
 def test_floating_box_draft_within_5_percent(single_thread):
     """Issue 5: a box of density 0.5 rho_w in still water settles at half its height (draft
     within 5 %) and its roll stays bounded."""

@@ -134,8 +134,8 @@ def write_particles(path, state, t: float, case, meta: dict) -> Path:
         var.setncatts({"long_name": "particle mass", "units": "kg"})
         var[:] = posm[:, 3]
         var = ds.createVariable("kind", "i1", ("particle",))
-        var.setncatts({"long_name": "particle kind", "flag_values": np.array([0, 1], np.int8),
-                       "flag_meanings": "fluid fixed_boundary"})
+        var.setncatts({"long_name": "particle kind", "flag_values": np.array([0, 1, 2], np.int8),
+                       "flag_meanings": "fluid fixed_boundary moving_boundary"})
         var[:] = kind.astype(np.int8)
     os.replace(tmp, path)
     return path
