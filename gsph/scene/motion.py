@@ -431,7 +431,7 @@ class Motions:
         com = np.zeros((len(self.bodies), 3))
         for k, rb in self.rigid.items():
             com[k] = rb.X
-        sums = self.forces.sums_per_body(sim, com)
+        sums = sim.allreduce(self.forces.sums_per_body(sim, com))   # over ranks (identity on one)
         for k, rb in self.rigid.items():
             rb.advance(dt, sums[k, :3], sums[k, 3:])
 
