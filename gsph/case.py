@@ -93,7 +93,7 @@ class Physics(_Model):
     xsph: Annotated[float, Field(ge=0, le=1)] = Field(0.0, description="XSPH velocity correction epsilon of the particle positions (0: off; 0.5 is usual).")
     boundary: Literal["dynamic", "lennard_jones", "monaghan_kajtar"] = Field("dynamic", description="Boundary model: dynamic boundary particles (wall density from the continuity equation); lennard_jones: GPUSPH's repulsive walls (D ((r0/r)^12 - (r0/r)^6) / r^2); monaghan_kajtar: Monaghan & Kajtar (2009) repulsive walls. The repulsive walls take no part in the SPH sums.")
     wall_slip: Literal["no_slip", "free_slip"] = Field("no_slip", description="Viscous coupling of the fluid with wall particles: no_slip (the viscosity model acts between fluid and walls, which move with their velocity) or free_slip (no viscous force from walls).")
-    wall_strength: PositiveFloat | Literal["auto"] = Field("auto", description="Strength of the repulsive walls, m^2/s^2: Lennard-Jones D ('auto': 5 g H) or Monaghan-Kajtar K ('auto': 2 g H), H the fluid height.")
+    wall_strength: PositiveFloat | Literal["auto"] = Field("auto", description="Strength of the repulsive walls, m^2/s^2: Lennard-Jones D ('auto': 5 g H) or Monaghan-Kajtar K ('auto': 10 g H), H the fluid height.")
     wall_range: PositiveFloat | Literal["auto"] = Field("auto", description="Range of the repulsive walls, m: Lennard-Jones r0 or Monaghan-Kajtar d (support 2d); 'auto': dp.")
     precision: Literal["single", "double"] = Field("single", description="Floating-point precision of particle data and kernels.")
 

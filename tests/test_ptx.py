@@ -14,7 +14,15 @@ from gsph.cuda.ptx import force_kernel_ptx, count_f64, count_wraparound, registe
 rows = []
 for p in (Physics(dim=3, precision="single", diffusion="molteni"),
           Physics(dim=2, precision="single", shepard=True, kernel="cubic_spline"),
-          Physics(dim=3, precision="single", viscosity="none")):
+          Physics(dim=3, precision="single", viscosity="none"),
+          # the model menu: every new choice at least once
+          Physics(dim=3, precision="single", kernel="quadratic", viscosity="laminar", diffusion="ferrari",
+                  periodic_x=True, periodic_y=True),
+          Physics(dim=2, precision="single", kernel="gaussian", viscosity="sps", diffusion="fourtakas",
+                  xsph=True, density_reinit="shepard", periodic_x=True),
+          Physics(dim=3, precision="single", boundary="lennard_jones", viscosity="laminar", wall_slip="no_slip"),
+          Physics(dim=3, precision="single", boundary="monaghan_kajtar", wall_slip="free_slip", diffusion="molteni"),
+          Physics(dim=3, precision="single", viscosity="sps", wall_slip="free_slip")):
     ptx = force_kernel_ptx(p)
     rows.append(dict(physics=p.describe(), f64=count_f64(ptx), selp=count_wraparound(ptx), registers=registers(ptx)))
 print(json.dumps(rows))

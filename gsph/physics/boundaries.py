@@ -60,9 +60,10 @@ def make_wall_force(name, F, jit=lambda f: f):
 
 def wall_force_defaults(name, g, height, dp):
     """(strength, range) of the repulsive force when the case says 'auto'.
-    Lennard-Jones: D = 5 g H, r0 = dp (GPUSPH's defaults); Monaghan-Kajtar: K = 2 g H, d = dp."""
+    Lennard-Jones: D = 5 g H, r0 = dp (GPUSPH's defaults); Monaghan-Kajtar: K = 10 g H, d = dp
+    (K = 2 g H let a hydrostatic column sink to within dp/20 of the wall face)."""
     if name == "lennard_jones":
         return 5.0 * g * height, dp
     if name == "monaghan_kajtar":
-        return 2.0 * g * height, dp
+        return 10.0 * g * height, dp
     return 0.0, dp
