@@ -164,7 +164,7 @@ def test_fault_on_one_rank_stops_every_rank(case_file, tmp_path, fault):
     else:
         # any other error on one rank: reported with the rank, every rank stopped (MPI_Abort)
         assert proc.returncode != 0
-        assert "gsph: error on rank 1: RuntimeError: deliberate fault on rank 1 at step 5" in err
+        assert "gsph: error on rank 1: RuntimeError: deliberate fault on rank 1 at step 5" in err, (proc.returncode, err[-3000:])
 
 
 @needs_mpirun
@@ -204,3 +204,16 @@ def test_cuda_simulator_two_ranks_match_one_rank(tmp_path):
         sim.advance()
     ref = sim.host_state().sorted_by_id()
     assert_same(ref, res, 1e-4 * case.sph.dp)
+
+
+@needs_mpirun
+def test_symplectic_two_ranks_match_one_rank(case_file, tmp_path):
+    """The one-pass scheme: its kick-drift before the force pass changes the halo copies'
+    state, which the refresh before every force pass repairs."""
+    out = tmp_path / "sym.npz"
+    sets = ["time.integrator=symplectic", "physics.c0=10", "decomp.balance_every=5"]
+    mpirun(2, DRIVER, case_file, out, "--steps", 300, *sum((["--set", o] for o in sets), []))
+    res = np.load(out)
+    assert res["steps"][-1, 4] > 20 and res["steps"][-1, 5] >= 1   # migrations and a rebalance
+    ref, _, _ = one_rank(case_file, sets, 300)
+    assert_same(ref, res, 1e-10)
