@@ -104,6 +104,7 @@ class SPH(_Model):
     h_over_dp: Annotated[float, Field(gt=0.5, le=3.0)] = Field(1.3, description="Smoothing length over particle spacing; support radius is 2 h.")
     kernel: Literal["wendland_c2", "cubic_spline", "quadratic", "gaussian"] = Field("wendland_c2", description="Smoothing kernel: Wendland C2, cubic spline, GPUSPH's quadratic, or a Gaussian truncated at 2h.")
     cell_skin: Annotated[float, Field(ge=0, le=1)] = Field(0.1, description="Extra cell size beyond the support 2h, as a fraction of 2h; particles may move skin/2 between rebuilds.")
+    reuse_cells: bool = Field(True, description="Reuse the cell lists while no particle can have moved half a skin (fewer sorts; a different summation order than a sort every step, so results differ at rounding level). Off: sort every step (as decomposed runs always do).")
 
 
 class Time(_Model):

@@ -120,6 +120,7 @@ class Simulation:
         rank), the owned mask and halo index lists after."""
         # (every step under MPI and with periodic axes: the halo and the wrap happen there)
         due = (self.sorted_at is None or self.decomp is not None or self.skin <= 0
+               or not self.case.sph.reuse_cells
                or self.phys.periodic_x or self.phys.periodic_y
                or self.drift + 1.5 * self.step_move > 0.5 * self.skin)
         if not due:
@@ -221,7 +222,9 @@ class Simulation:
 
     def _stopped(self, msg, pid, quantity) -> SimulationError:
         ckpt = None
-        if self.write_output:
+        if self.sorted_at is None:
+            msg += "; the initial state failed the check, so there is no good state to save"
+        elif self.write_output:
             ckpt = self.save_last_good()
             step, t = self.sorted_at
             msg += f"; the last good state (step {step}, t = {t:.6g} s) is in {ckpt}"
@@ -307,6 +310,9 @@ class Simulation:
 
         from .io.checkpoint import read_checkpoint
 
+        if self.decomp is not None:
+            raise SimulationError(f"--restart: restarting a run on several ranks is not supported yet ({path}); "
+                                  "restart it on one rank")
         state, attrs = read_checkpoint(path)
         F = self.phys.float_type
         for name in ("posm", "velr", "acc"):

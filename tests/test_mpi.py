@@ -62,8 +62,9 @@ def mpirun(n, *args, timeout=240, check=True):
 
 
 def one_rank(case_path, overrides, steps):
-    """The reference: the same case, the same steps, in this process, no MPI."""
-    case = load_case(case_path, overrides)
+    """The reference: the same case, the same steps, in this process, no MPI, sorting every step
+    as a decomposed run does (so that both sum neighbours in the same order)."""
+    case = load_case(case_path, [*overrides, "sph.reuse_cells=false"])
     sim = Simulation(case, backend=CPU(), write_output=False, log=lambda m: None)
     sim.integrator.start(sim)
     rows = []

@@ -199,13 +199,16 @@ class RunControl:
                     cb.flush(sim, patience=30.0)
                 else:
                     cb.flush(sim)
-        rank = 0 if sim.comm is None else sim.comm.Get_rank()
-        nranks = 1 if sim.comm is None else sim.comm.Get_size()
+        # A decomposed run gathers its owned particles on rank 0 (host_state is collective), so
+        # the checkpoint is one file, whatever the number of ranks.
+        state = sim.host_state()
+        rank, nranks = 0, 1
         path, manifest = checkpoint_paths(sim.out_dir, sim.step, rank)
         extra = {"integrator": json.dumps(integrator_state(sim.integrator)),
                  "callbacks": json.dumps({cb.name: cb.state() for cb in sim.callbacks if hasattr(cb, "state")}),
                  "rank": rank, "ranks": nranks, "reason": why, "dt": float(getattr(sim, "dt", 0.0))}
-        write_checkpoint(path, sim.host_state(), t=sim.t, step=sim.step, case=sim.case, extra=extra)
+        if state is not None:
+            write_checkpoint(path, state, t=sim.t, step=sim.step, case=sim.case, extra=extra)
         sim.allreduce(0, "max")  # every rank's file is complete before the manifest names it
         if sim.is_root:
             write_manifest(sim.out_dir, sim.step, sim.t, nranks, sim.case.checkpoint.keep)
