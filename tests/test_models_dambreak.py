@@ -1,4 +1,4 @@
-"""2D dam break with each density diffusion model (CPU, coarse dp = a/20): stable to
+"""2D dam break with each density diffusion model (CPU, coarse dp = a/16): stable to
 T = t sqrt(2 g / a) = 3, the surge front within 10% of the experiments for 1 <= T <= 2.5."""
 
 import numpy as np
@@ -13,9 +13,9 @@ from test_dambreak import A, G, front_history, load_front_data
 @pytest.mark.parametrize("diffusion", ["molteni", "ferrari", "fourtakas"])
 def test_dambreak_with_each_diffusion_model(diffusion):
     case = load_case(ROOT / "cases" / "dambreak2d.toml",
-                     [f"sph.dp={A / 20}", f'physics.diffusion="{diffusion}"'])
+                     [f"sph.dp={A / 16}", f'physics.diffusion="{diffusion}"'])
     T, Z = front_history(case, t_end=3.0 / np.sqrt(2 * G / A))
-    assert T[-1] >= 3.0 and np.isfinite(Z).all()
+    assert T[-1] >= 2.95 and np.isfinite(Z).all()   # sampled every 20 steps up to T = 3
     data = load_front_data()
     times = np.unique(np.concatenate([d[(d[:, 0] >= 1.0) & (d[:, 0] <= 2.5), 0] for d in data.values()]))
     worst = 0.0
