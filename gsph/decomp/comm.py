@@ -116,5 +116,8 @@ def abort(comm, exc: BaseException, code: int = 1):
     sys.stderr.flush()
     sys.stdout.flush()
     if comm is not None:
+        import time
+
+        time.sleep(0.5)  # let the launcher forward the message before it kills the ranks
         comm.Abort(code)
     raise exc
