@@ -32,19 +32,25 @@ def make_updates(F, jit=lambda f: f):
             velr_p[i, U0] = velr[i, U0]; velr_p[i, U1] = velr[i, U1]; velr_p[i, U2] = velr[i, U2]
             velr_p[i, U3] = max(velr[i, U3] + hdt * acc[i, U3], rho0)
 
+    def move(i, posm, velr, acc_p, dt):
+        """Velocity from the midpoint rates, position from the mean of old and new velocity."""
+        u0 = velr[i, U0]; v0 = velr[i, U1]; w0 = velr[i, U2]
+        u1 = u0 + dt * acc_p[i, U0]; v1 = v0 + dt * acc_p[i, U1]; w1 = w0 + dt * acc_p[i, U2]
+        posm[i, U0] += HALF * dt * (u0 + u1)
+        posm[i, U1] += HALF * dt * (v0 + v1)
+        posm[i, U2] += HALF * dt * (w0 + w1)
+        velr[i, U0] = u1; velr[i, U1] = v1; velr[i, U2] = w1
+
+    move = jit(move)
+
     def correct(i, posm, velr, acc_p, kind, dt, rho0):
-        """Corrector: from the state at t with the rates at t + dt/2 to t + dt (in place);
-        positions advance with the mean of the old and the new velocity."""
+        """Corrector: from the state at t with the rates at t + dt/2 to t + dt (in place)."""
+        rho1 = velr[i, U3] + dt * acc_p[i, U3]
         if kind[i] == FLUID_K:
-            u0 = velr[i, U0]; v0 = velr[i, U1]; w0 = velr[i, U2]
-            u1 = u0 + dt * acc_p[i, U0]; v1 = v0 + dt * acc_p[i, U1]; w1 = w0 + dt * acc_p[i, U2]
-            posm[i, U0] += HALF * dt * (u0 + u1)
-            posm[i, U1] += HALF * dt * (v0 + v1)
-            posm[i, U2] += HALF * dt * (w0 + w1)
-            velr[i, U0] = u1; velr[i, U1] = v1; velr[i, U2] = w1
-            velr[i, U3] += dt * acc_p[i, U3]
+            move(i, posm, velr, acc_p, dt)
+            velr[i, U3] = rho1
         else:
-            velr[i, U3] = max(velr[i, U3] + dt * acc_p[i, U3], rho0)
+            velr[i, U3] = max(rho1, rho0)
 
     def correct_symplectic(i, posm, velr, acc_p, velr_p, kind, dt, rho0):
         """DualSPHysics' symplectic corrector: as `correct`, with the density advanced by
@@ -52,12 +58,7 @@ def make_updates(F, jit=lambda f: f):
         eps = -acc_p[i, U3] / velr_p[i, U3] * dt
         rho1 = velr[i, U3] * (TWO - eps) / (TWO + eps)
         if kind[i] == FLUID_K:
-            u0 = velr[i, U0]; v0 = velr[i, U1]; w0 = velr[i, U2]
-            u1 = u0 + dt * acc_p[i, U0]; v1 = v0 + dt * acc_p[i, U1]; w1 = w0 + dt * acc_p[i, U2]
-            posm[i, U0] += HALF * dt * (u0 + u1)
-            posm[i, U1] += HALF * dt * (v0 + v1)
-            posm[i, U2] += HALF * dt * (w0 + w1)
-            velr[i, U0] = u1; velr[i, U1] = v1; velr[i, U2] = w1
+            move(i, posm, velr, acc_p, dt)
             velr[i, U3] = rho1
         else:
             velr[i, U3] = max(rho1, rho0)
