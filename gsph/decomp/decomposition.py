@@ -175,6 +175,11 @@ class Decomposition:
     def _set_bounds(self, bounds):
         self.bounds = np.asarray(bounds, np.int64)
         self.rank_of_col = self.backend.to_device(rank_of_column(self.bounds))
+        # the x range this rank owns: samplers (gauges, probes) sum only its particles
+        g = self.grid
+        lo = g.lo[0] + self.bounds[self.rank] * g.cell[0] if self.rank > 0 else -np.inf
+        hi = g.lo[0] + self.bounds[self.rank + 1] * g.cell[0] if self.rank + 1 < self.size else np.inf
+        self.sim.owned_x_range = (float(lo), float(hi))
 
     def _set_local_grid(self):
         x0, nx = local_columns(self.bounds, self.rank)

@@ -63,7 +63,10 @@ def make_point_sums(phys, full: bool, jit=_plain):
         xk = pts[k, U0]; yk = pts[k, U1]; zk = pts[k, U2]
         x_lo = own[U0]; x_hi = own[U1]
         nx = np.int32(gridn[U0]); ny = np.int32(gridn[U1]); nz = np.int32(gridn[U2])
-        cx = cell_coordinate((xk - gridf[U0]) * gridf[U3], nx)
+        # the column in the global grid, then in this rank's slab of it (gridn[3]: first column,
+        # gridn[4]: columns of the global grid); a point beyond the slab finds no neighbour
+        cx = cell_coordinate((xk - gridf[U0]) * gridf[U3], np.int32(gridn[U4])) - np.int32(gridn[U3])
+        cx = np.int32(min(max(cx, I0), nx - I1))
         cy = cell_coordinate((yk - gridf[U1]) * gridf[U4], ny)
         cz = I0
         if THREE_D:
@@ -145,6 +148,8 @@ class PointSampler:
             return np.zeros((0, self.ncol))
         ws = sim.ws
         s = ws.state
+        lo, hi = getattr(sim, "owned_x_range", (-math.inf, math.inf))  # moves when slabs rebalance
+        self.d_own = self.backend.to_device(np.array([lo, hi], sim.phys.float_type))
         self.launch(self.n, self.d_pts, s.posm, s.velr, s.kind, ws.offset, ws.gridn, ws.gridf, ws.prm,
                     self.d_own, self.d_out)
         local = np.asarray(self.backend.to_host(self.d_out)[: self.n], np.float64)
