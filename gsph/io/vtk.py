@@ -113,10 +113,11 @@ class VTKSnapshots:
         self.entries = []
 
     def _write(self, sim):
-        # the particles are gathered on rank 0 by gsph.decomp; here one rank holds them all
-        if sim.is_root:
+        # under MPI host_state gathers the particles on rank 0 (every rank calls it; None elsewhere)
+        state = sim.host_state()
+        if sim.is_root and state is not None:
             name = f"particles_{len(self.entries):06d}.vtu"
-            write_vtu(sim.out_dir / "vtk" / name, sim.host_state(), sim.t, sim.case)
+            write_vtu(sim.out_dir / "vtk" / name, state, sim.t, sim.case)
             self.entries.append((sim.t, name))
             write_pvd(sim.out_dir / "vtk" / "particles.pvd", self.entries)
         self.schedule.advance(sim.t)
