@@ -420,6 +420,23 @@ def make_xsph_shift(phys, jit=_plain):
     return jit(xsph_shift)
 
 
+def make_cell_coordinate(F, jit=_plain):
+    """cell_coordinate(f, n): the cell index of a coordinate f in cell units, clamped to 0..n-1
+    before the int conversion (undefined for NaN and huge values); compared in the float type F
+    (an int32 operand would promote the comparison to float64)."""
+    ZF = F(0.0)
+    I0 = np.int32(0); I1 = np.int32(1)
+
+    def cell_coordinate(f, n):
+        if not f >= ZF:
+            return I0
+        if f >= F(n):
+            return np.int32(n - I1)
+        return np.int32(f)
+
+    return jit(cell_coordinate)
+
+
 def make_cell_of(phys, jit=_plain):
     """Cell index of particle i (x fastest), clamped into the grid (a slab of the global grid
     under MPI, see gsph.grid.Grid.slab): a particle outside the domain box is caught by the
@@ -428,22 +445,12 @@ def make_cell_of(phys, jit=_plain):
     cell sort."""
     U0 = np.uint32(0); U1 = np.uint32(1); U2 = np.uint32(2)
     F = phys.float_type
-    ZF = F(0.0)
     THREE_D = phys.dim == 3
     PX = bool(phys.periodic_x)
     PY = bool(phys.periodic_y)
     I0 = np.int32(0); I1 = np.int32(1)
 
-    def cell_coordinate(f, n):
-        # clamped before the int conversion, which is undefined for NaN and huge values; the
-        # comparisons in the float type (an int32 operand would promote them to float64)
-        if not f >= ZF:
-            return I0
-        if f >= F(n):
-            return np.int32(n - I1)
-        return np.int32(f)
-
-    cell_coordinate = jit(cell_coordinate)
+    cell_coordinate = make_cell_coordinate(F, jit)
 
     def wrap(x, lo, hi):
         if x >= hi:

@@ -21,7 +21,7 @@ import math
 
 import numpy as np
 
-from ..pairs import FLUID, P_B, P_INV_H, P_INV_RHO0, P_SUPPORT2, P_WNORM
+from ..pairs import FLUID, P_B, P_INV_H, P_INV_RHO0, P_SUPPORT2, P_WNORM, make_cell_coordinate
 from ..physics.eos import make_tait
 from ..physics.kernels import make_kernel
 
@@ -47,15 +47,7 @@ def make_point_sums(phys, full: bool, jit=_plain):
     w, _dw = make_kernel(phys.kernel, F, jit)
     pressure = make_tait(F, phys.gamma, jit)
 
-    def cell_coordinate(f, n):
-        # F(n): a float32 compared with an int32 would be promoted to float64
-        if not f >= ZERO:
-            return I0
-        if f >= F(n):
-            return np.int32(n - I1)
-        return np.int32(f)
-
-    cell_coordinate = jit(cell_coordinate)
+    cell_coordinate = make_cell_coordinate(F, jit)
 
     def point_sums(k, pts, posm, velr, kind, offset, gridn, gridf, prm, own, out):
         inv_h = prm[P_INV_H]; wnorm = prm[P_WNORM]; support2 = prm[P_SUPPORT2]
