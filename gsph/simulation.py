@@ -310,14 +310,20 @@ class Simulation:
 
         from .io.checkpoint import read_checkpoint
 
-        if self.decomp is not None:
-            raise SimulationError(f"--restart: restarting a run on several ranks is not supported yet ({path}); "
-                                  "restart it on one rank")
         state, attrs = read_checkpoint(path)
         F = self.phys.float_type
         for name in ("posm", "velr", "acc"):
             setattr(state, name, np.ascontiguousarray(getattr(state, name), F))
-        self.ws = self.kernels.workspace(state, self.grid, self.prm)
+        if self.decomp is not None:
+            # the checkpoint is one gathered file: new slabs over it, for this number of ranks
+            from .decomp import Decomposition
+
+            self.decomp = Decomposition(self, self.comm, self.case.decomp, state=state)
+            self.ws = self.decomp.ws
+        else:
+            self.ws = self.kernels.workspace(state, self.grid, self.prm)
+        self.kernels.models.setup(self.ws, self.case, self.scene)
+        self.sorted_at, self.drift, self.step_move = None, 0.0, 0.0
         self.t, self.step = float(attrs["t"]), int(attrs["step"])
         for k, v in json.loads(attrs.get("integrator", "{}")).items():
             setattr(self.integrator, k, v)

@@ -224,3 +224,28 @@ def test_symplectic_two_ranks_match_one_rank(case_file, tmp_path):
     assert res["steps"][-1, 4] > 20 and res["steps"][-1, 5] >= 1   # migrations and a rebalance
     ref, _, _ = one_rank(case_file, sets, 300)
     assert_same(ref, res, 1e-10)
+
+
+@needs_mpirun
+def test_restart_on_another_number_of_ranks(case_file, tmp_path):
+    """A checkpoint of a 2-rank run (one gathered file) continued on 3 ranks ends where one
+    rank running straight through ends."""
+    from gsph.io.checkpoint import read_checkpoint, resolve_restart
+
+    sets = ["physics.c0=10", "decomp.balance_every=5", "output.progress_interval=0"]
+    flags = sum((["--set", o] for o in sets), [])
+    out = tmp_path / "run"
+    mpirun(2, "-m", "gsph", case_file, "--backend", "cpu", "--quiet", "--out", out, "--set", "time.max_steps=60", *flags)
+    ckpt, manifest = resolve_restart("auto", out)
+    assert manifest["step"] == 60 and ckpt.exists()
+    proc = mpirun(3, "-m", "gsph", case_file, "--backend", "cpu", "--out", out, "--restart", "auto",
+                  "--set", "time.max_steps=120", *flags)
+    assert "restart from" in proc.stdout
+    ckpt, manifest = resolve_restart("auto", out)
+    assert manifest["step"] == 120
+    state, attrs = read_checkpoint(ckpt)
+    s = state.sorted_by_id()
+    res = {"posm": s.posm, "velr": s.velr, "pid": s.pid, "t": float(attrs["t"])}
+    ref, _, t = one_rank(case_file, sets, 120)
+    assert res["t"] == pytest.approx(t, rel=1e-14)
+    assert_same(ref, res, 1e-10)

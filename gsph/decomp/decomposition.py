@@ -43,7 +43,9 @@ class DecompositionError(RuntimeError):
 
 
 class Decomposition:
-    def __init__(self, sim, comm, options):
+    def __init__(self, sim, comm, options, state=None):
+        """Slabs over `state` (default: the scene's initial particles; a restart passes the
+        checkpoint's, gathered in one file, so any number of ranks can continue it)."""
         self.sim = sim
         self.comm = comm
         self.rank = comm.Get_rank()
@@ -67,7 +69,7 @@ class Decomposition:
         F = sim.phys.float_type
         self.F = F
 
-        st = sim.scene.state
+        st = sim.scene.state if state is None else state
         self.n_total = st.n
         self.mass_total = float(np.sum(np.asarray(st.posm[:, 3], np.float64)))
         cols = self.host_columns(st.posm)

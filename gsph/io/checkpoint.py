@@ -44,7 +44,8 @@ def read_checkpoint(path):
 
 
 # ------------------------------------------------------------------ restart checkpoints
-# checkpoint/ckpt_SSSSSSSSS.rRRRR.h5   one file per rank: its particles, t, step, the integrator
+# checkpoint/ckpt_SSSSSSSSS.r0000.h5   the particles (a decomposed run gathers them on rank 0: one
+#                                      file, restartable on any number of ranks), t, step, the integrator
 #                                      state and the output callbacks' state (JSON attributes)
 # checkpoint/ckpt_SSSSSSSSS.json       the manifest (written by rank 0 after every rank's file)
 # checkpoint/latest.json               a copy of the newest manifest (what --restart auto reads)
@@ -98,6 +99,8 @@ def resolve_restart(spec: str, out_dir, rank: int = 0):
         return path, {"ranks": 1}
     manifest = json.loads(path.read_text())
     files = manifest["files"]
+    if len(files) == 1:  # gathered on rank 0 (what gsph writes): every rank reads it
+        return path.parent / files[0], manifest
     if rank >= len(files):
         raise ValueError(f"--restart {spec}: the checkpoint has {len(files)} rank files, this is rank {rank}")
     return path.parent / files[rank], manifest
