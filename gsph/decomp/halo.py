@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .ops import column_ranges
+from .ops import column_cells, ranges_of
 
 HALO_FIELDS = ("posm", "velr", "kind", "pid")
 TAG_HALO, TAG_REFRESH = 302, 303
@@ -119,17 +119,25 @@ class Halo:
         both sides of a face)."""
         dec = self.dec
         ws, ops = dec.ws, dec.ops
-        off = ops.to_host(ws.offset)
         nx = ws.grid.ncell[0]
         nrows = dec.nrows
         x0 = ws.grid.x0
         lo = dec.bounds[dec.rank] - x0          # first owned local column
         hi = dec.bounds[dec.rank + 1] - x0      # one past the last
         cols = {self.left: (lo, lo - 1), self.right: (hi - 1, hi)}
+        # only the offsets of these (at most four) columns come to the host, not the whole grid's
+        wanted = sorted({c for q in self.neighbours() for c in cols[q]})
+        if not wanted:
+            return
+        cells = np.concatenate([column_cells(nx, nrows, c) for c in wanted])
+        where = np.concatenate([cells, cells + 1]).astype(np.uint32)
+        bounds = ops.to_host(ops.gather(ws.offset, ops.to_device(where), len(where)))
+        k = len(cells)
+        part = {c: slice(i * nrows, (i + 1) * nrows) for i, c in enumerate(wanted)}
         for q in self.neighbours():
             mine, theirs = cols[q]
-            s = column_ranges(off, nx, nrows, mine)
-            t = column_ranges(off, nx, nrows, theirs)
+            s = ranges_of(bounds[:k][part[mine]], bounds[k:][part[mine]])
+            t = ranges_of(bounds[:k][part[theirs]], bounds[k:][part[theirs]])
             if len(s) != self.n_to[q] or len(t) != self.n_from[q]:
                 raise RuntimeError(
                     f"halo bookkeeping of rank {dec.rank} with rank {q}: {len(s)} sorted edge particles "

@@ -165,15 +165,24 @@ class Ops:
         return np.bincount(np.asarray(code[:n]), minlength=nbins + 1)[:nbins].astype(np.int64)
 
 
-def column_ranges(offset, nx: int, nrows: int, col: int) -> np.ndarray:
-    """The sorted indices of the particles of local column `col`, row by row (offset: the cell
-    offsets of a sort by (cell, id) on a grid of nx columns and nrows rows, on the host)."""
-    cells = np.arange(nrows, dtype=np.int64) * nx + col
-    s = offset[cells].astype(np.int64)
-    e = offset[cells + 1].astype(np.int64)
-    lengths = e - s
+def column_cells(nx: int, nrows: int, col: int) -> np.ndarray:
+    """The cells of local column `col`, row by row (cell = row * nx + column)."""
+    return np.arange(nrows, dtype=np.int64) * nx + col
+
+
+def ranges_of(s, e) -> np.ndarray:
+    """The indices s[0]..e[0]-1, s[1]..e[1]-1, ... in one uint32 array."""
+    s = np.asarray(s, np.int64)
+    lengths = np.asarray(e, np.int64) - s
     total = int(lengths.sum())
     if total == 0:
         return np.zeros(0, np.uint32)
     starts = np.repeat(s - np.concatenate([[0], np.cumsum(lengths)[:-1]]), lengths)
     return (starts + np.arange(total)).astype(np.uint32)
+
+
+def column_ranges(offset, nx: int, nrows: int, col: int) -> np.ndarray:
+    """The sorted indices of the particles of local column `col`, row by row (offset: the cell
+    offsets of a sort by (cell, id) on a grid of nx columns and nrows rows, on the host)."""
+    cells = column_cells(nx, nrows, col)
+    return ranges_of(offset[cells], offset[cells + 1])
