@@ -139,7 +139,7 @@ class Simulation:
         """The force pass with the state (posm, velr); decomposed: the halo copies of these
         arrays are refreshed from their owners first."""
         if self.decomp is not None:
-            self.decomp.halo.refresh((posm, velr))
+            self.decomp.refresh((posm, velr))
         self.kernels.forces(self.ws, posm, velr, acc)
 
     def reduce_stats(self, where: str, posm=None, velr=None, acc=None):

@@ -16,6 +16,7 @@ and the total mass are checked at every balance check (every balance_every steps
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import fields
 
 import numpy as np
@@ -65,6 +66,8 @@ class Decomposition:
         self.fields = [f.name for f in fields(ParticleState)]
         self.migrated = 0
         self.rebalances = 0
+        # wall time of this rank's exchanges (the run's timing summary reports them)
+        self.wall = {"migration": 0.0, "halo": 0.0}
         self.sorted_once = False
         F = sim.phys.float_type
         self.F = F
@@ -226,8 +229,15 @@ class Decomposition:
             raise DecompositionError(f"total mass {total!r} on the ranks, {self.mass_total!r} at the start")
 
     # ------------------------------------------------------------------------ each step
+    def _lap(self, key, t0):
+        self.backend.synchronize()
+        t1 = time.perf_counter()
+        self.wall[key] += t1 - t0
+        return t1
+
     def before_sort(self):
         """Migration and halo copies: afterwards ws.state holds [owned | halo copies]."""
+        t0 = time.perf_counter()
         ws = self.ws
         n = ws.n
         self.kernels.launch_cells(n, ws.state.posm, ws.gridf, self.gridn_global, ws.dd_col)
@@ -239,10 +249,13 @@ class Decomposition:
         self.n_owned = migrate(self)
         self._rebind(self.n_owned)
         self._set_local_grid()
+        t0 = self._lap("migration", t0)
         n_local = self.halo.send_before_sort()
         self._rebind(n_local)
+        self._lap("halo", t0)
 
     def after_sort(self):
+        t0 = time.perf_counter()
         ws = self.ws
         g = ws.grid
         self.ops.owned_of_cell(ws.n, ws.cellid, np.uint32(g.ncell[0]),
@@ -250,6 +263,13 @@ class Decomposition:
                                np.uint32(self.bounds[self.rank + 1] - g.x0), ws.dd_owned)
         self.halo.index_lists()
         self.sorted_once = True
+        self._lap("halo", t0)
+
+    def refresh(self, arrays):
+        """The halo copies of `arrays` refreshed from their owners (before a force pass)."""
+        t0 = time.perf_counter()
+        self.halo.refresh(arrays)
+        self._lap("halo", t0)
 
     # ---------------------------------------------------------------------------- output
     def owned_host(self, names=None, spare: bool = False) -> dict:

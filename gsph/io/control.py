@@ -224,6 +224,10 @@ class RunControl:
         total = time.perf_counter() - self.wall0
         parts = [f"{p} {self.timers[p]:.3f} s ({100 * self.timers[p] / total:.0f}%)" for p in PHASES if total > 0]
         other = total - sum(self.timers.values())
+        if sim.decomp is not None:  # this rank's exchanges (outside the timed kernel passes)
+            for name, wall in sim.decomp.wall.items():
+                parts.append(f"{name} {wall:.3f} s ({100 * wall / total:.0f}%)" if total > 0 else name)
+                other -= wall
         parts.append(f"other {other:.3f} s")
         return f"gsph: timing over {sim.stats.steps} steps, wall {total:.3f} s: " + ", ".join(parts)
 
