@@ -184,6 +184,40 @@ def test_bad_case_under_mpirun_reports_once(tmp_path):
     assert proc.stderr.count("sph.dp") == 1, proc.stderr
 
 
+PERIODIC_X = """
+schema_version = 1
+[case]
+name = "periodic"
+[domain]
+dim = 2
+lo = [0.0, 0.0]
+hi = [0.6, 0.3]
+periodic = ["x"]
+[[solids]]
+center = [0.3, 0.02]
+size = [0.6, 0.04]
+[[fluid]]
+lo = [0.0, 0.04]
+hi = [0.6, 0.2]
+[sph]
+dp = 0.02
+[time]
+t_end = 0.1
+"""
+
+
+@needs_mpirun
+def test_periodic_x_on_several_ranks_is_refused_before_any_work(tmp_path):
+    case = tmp_path / "periodic.toml"
+    case.write_text(PERIODIC_X)
+    out = tmp_path / "out"
+    proc = subprocess.run([MPIRUN, "-n", "2", sys.executable, "-m", "gsph", str(case), "--out", str(out)], cwd=ROOT,
+                          env=mpi_env(), capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stderr.count("domain.periodic") == 1, proc.stderr
+    assert not out.exists()
+
+
 TINY = DAMBREAK.replace("hi = [0.6, 0.4]", "hi = [0.3, 0.15]").replace("hi = [0.2, 0.3]", "hi = [0.1, 0.1]") \
     .replace('precision = "double"', 'precision = "single"')
 

@@ -47,6 +47,10 @@ class Decomposition:
     def __init__(self, sim, comm, options, state=None):
         """Slabs over `state` (default: the scene's initial particles; a restart passes the
         checkpoint's, gathered in one file, so any number of ranks can continue it)."""
+        if sim.phys.periodic_x:
+            from ..cli import decomposition_problems
+
+            raise DecompositionError(decomposition_problems(sim.case)[0])
         self.sim = sim
         self.comm = comm
         self.rank = comm.Get_rank()
