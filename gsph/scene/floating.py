@@ -59,67 +59,43 @@ def mass_properties(shape, dp, dim, fl):
 def make_body_force(phys, jit=lambda f: f):
     """body_force(i, posm, velr, kind, cellid, offset, gridn, prm, bf): force of the fluid on
     particle i of a body (kind 2) into bf[i, 0:3]; other particles get zero."""
-    from ..pairs import P_ALPHA, P_B, P_BETA, P_C0, P_EPS2, P_ETA2, P_GNORM, P_H, P_INV_H, P_INV_RHO0, P_SUPPORT2
+    from ..pairs import P_ALPHA, P_B, P_BETA, P_C0, P_ETA2, P_GNORM, P_H, P_INV_H, P_INV_RHO0, make_gather
 
     F = phys.float_type
     ZERO = F(0.0)
     U0 = np.uint32(0); U1 = np.uint32(1); U2 = np.uint32(2); U3 = np.uint32(3)
-    I0 = np.int32(0); I1 = np.int32(1)
-    THREE_D = phys.dim == 3
     VISCOSITY = phys.viscosity != "none"
     FLUID_K = np.uint8(FLUID); MOVING_K = np.uint8(MOVING)
     w, dw = make_kernel(phys.kernel, F, jit)
     pressure = make_tait(F, phys.gamma, jit)
     visc = make_viscosity(phys.viscosity, F, jit)
 
+    def pair(ctx, j, rx, ry, rz, r2, posm, velr, kind, aux, acc):
+        if kind[j] != FLUID_K:
+            return acc
+        mi, pri, ui, vi, wi, rhoi, h, inv_h, gnorm, inv_rho0, B, c0, alpha, beta, eta2 = ctx
+        r = math.sqrt(r2)
+        fgrad = gnorm * dw(r * inv_h) / r
+        mj = posm[j, U3]; rhoj = velr[j, U3]
+        pij = pri + pressure(rhoj, inv_rho0, B) / (rhoj * rhoj)
+        if VISCOSITY:
+            vr = (ui - velr[j, U0]) * rx + (vi - velr[j, U1]) * ry + (wi - velr[j, U2]) * rz
+            pij += visc(vr, r2, rhoi, rhoj, h, c0, alpha, beta, eta2)
+        s = -mi * mj * pij * fgrad
+        return (acc[0] + s * rx, acc[1] + s * ry, acc[2] + s * rz)
+
+    # the one neighbour walk of gsph.pairs (periodic faces and MPI slabs included)
+    gather = make_gather(phys, jit(pair), jit)
+
     def body_force(i, posm, velr, kind, cellid, offset, gridn, prm, bf):
         bf[i, U0] = ZERO; bf[i, U1] = ZERO; bf[i, U2] = ZERO
         if kind[i] != MOVING_K:
             return
-        h = prm[P_H]; inv_h = prm[P_INV_H]; gnorm = prm[P_GNORM]
-        support2 = prm[P_SUPPORT2]; eps2 = prm[P_EPS2]; inv_rho0 = prm[P_INV_RHO0]; B = prm[P_B]
-        c0 = prm[P_C0]; alpha = prm[P_ALPHA]; beta = prm[P_BETA]; eta2 = prm[P_ETA2]
-        xi = posm[i, U0]; yi = posm[i, U1]; zi = posm[i, U2]; mi = posm[i, U3]
-        ui = velr[i, U0]; vi = velr[i, U1]; wi = velr[i, U2]; rhoi = velr[i, U3]
-        pri = pressure(rhoi, inv_rho0, B) / (rhoi * rhoi)
-        unx = np.uint32(gridn[U0]); uny = np.uint32(gridn[U1])
-        c = np.uint32(cellid[i])
-        rest = np.uint32(c // unx)
-        cx = np.int32(c - rest * unx)
-        cz_u = np.uint32(rest // uny)
-        cy = np.int32(rest - cz_u * uny); cz = np.int32(cz_u)
-        nx = np.int32(unx); ny = np.int32(uny); nz = np.int32(gridn[U2])
-        x0 = np.int32(max(cx - I1, I0)); x1 = np.int32(min(cx + I1, nx - I1))
-        y0 = np.int32(max(cy - I1, I0)); y1 = np.int32(min(cy + I1, ny - I1))
-        if THREE_D:
-            z0 = np.int32(max(cz - I1, I0)); z1 = np.int32(min(cz + I1, nz - I1))
-        else:
-            z0 = cz; z1 = cz
-        fx = ZERO; fy = ZERO; fz = ZERO
-        zz = z0
-        while zz <= z1:
-            yy = y0
-            while yy <= y1:
-                row = np.uint32((zz * ny + yy) * nx)
-                j = np.uint32(offset[np.uint32(row + np.uint32(x0))])
-                je = np.uint32(offset[np.uint32(row + np.uint32(x1) + U1)])
-                while j < je:
-                    if kind[j] == FLUID_K:
-                        rx = xi - posm[j, U0]; ry = yi - posm[j, U1]; rz = zi - posm[j, U2]
-                        r2 = rx * rx + ry * ry + rz * rz
-                        if r2 < support2 and r2 > eps2:
-                            r = math.sqrt(r2)
-                            fgrad = gnorm * dw(r * inv_h) / r
-                            mj = posm[j, U3]; rhoj = velr[j, U3]
-                            pij = pri + pressure(rhoj, inv_rho0, B) / (rhoj * rhoj)
-                            if VISCOSITY:
-                                vr = (ui - velr[j, U0]) * rx + (vi - velr[j, U1]) * ry + (wi - velr[j, U2]) * rz
-                                pij += visc(vr, r2, rhoi, rhoj, h, c0, alpha, beta, eta2)
-                            s = -mi * mj * pij * fgrad
-                            fx += s * rx; fy += s * ry; fz += s * rz
-                    j = np.uint32(j + U1)
-                yy = np.int32(yy + I1)
-            zz = np.int32(zz + I1)
+        rhoi = velr[i, U3]
+        ctx = (posm[i, U3], pressure(rhoi, prm[P_INV_RHO0], prm[P_B]) / (rhoi * rhoi),
+               velr[i, U0], velr[i, U1], velr[i, U2], rhoi, prm[P_H], prm[P_INV_H], prm[P_GNORM],
+               prm[P_INV_RHO0], prm[P_B], prm[P_C0], prm[P_ALPHA], prm[P_BETA], prm[P_ETA2])
+        fx, fy, fz = gather(i, posm, velr, kind, bf, cellid, offset, gridn, prm, ctx, (ZERO, ZERO, ZERO))
         bf[i, U0] = fx; bf[i, U1] = fy; bf[i, U2] = fz
 
     return jit(body_force)
