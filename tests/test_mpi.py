@@ -283,3 +283,16 @@ def test_restart_on_another_number_of_ranks(case_file, tmp_path):
     ref, _, t = one_rank(case_file, sets, 120)
     assert res["t"] == pytest.approx(t, rel=1e-14)
     assert_same(ref, res, 1e-10)
+
+
+@needs_mpirun
+def test_laminar_no_slip_walls_two_ranks_match_one_rank(case_file, tmp_path):
+    """Morris' no-slip walls read each wall particle's normal by global id: the ids travel with
+    the particles, so a decomposed run finds the same normals."""
+    out = tmp_path / "laminar.npz"
+    sets = ["physics.viscosity=laminar", "physics.nu=1e-3", "physics.c0=10", "decomp.balance_every=5"]
+    mpirun(2, DRIVER, case_file, out, "--steps", 250, *sum((["--set", o] for o in sets), []))
+    res = np.load(out)
+    assert res["steps"][-1, 4] > 5   # particles crossed the face
+    ref, _, _ = one_rank(case_file, sets, 250)
+    assert_same(ref, res, 1e-10)
