@@ -29,18 +29,20 @@ class CPU:
         return "CPU()"
 
     def jit(self, fn, fastmath=True):
-        from numba import njit
+        from .cpu.cache import njit
 
-        return njit(cache=True, fastmath=CPU_FASTMATH if fastmath else False)(fn)
+        return njit(fastmath=CPU_FASTMATH if fastmath else False)(fn)
 
     def launcher(self, fn):
-        from numba import njit, prange
+        from numba import prange
+
+        from .cpu.cache import njit
 
         def launch(n, *args):
             for i in prange(n):
                 fn(np.uint32(i), *args)
 
-        compiled = njit(parallel=True, cache=True)(launch)
+        compiled = njit(parallel=True)(launch)
 
         def run(n, *args):
             compiled(n, *args)

@@ -6,6 +6,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..kernels_base import KernelsBase
+from .cache import njit as stable_njit
 
 
 @njit(cache=True)
@@ -42,7 +43,7 @@ class CPUKernels(KernelsBase):
         super().__init__(backend, phys)
         stats = self.stats_fn
 
-        @njit(parallel=True, cache=True)
+        @stable_njit(parallel=True)
         def _stats(posm, velr, acc, kind, gridf, a2, v2, problem):
             for i in prange(posm.shape[0]):
                 a2[i], v2[i], problem[i] = stats(np.uint32(i), posm, velr, acc, kind, gridf)
