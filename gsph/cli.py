@@ -84,8 +84,6 @@ def main(argv=None) -> int:
             case = load_case(args.case, overrides)
         except CaseError as err:
             errors = [f"gsph: error: {err.source}: {m}" for m in err.messages]
-        if case is not None and comm is not None and comm.Get_size() > 1:
-            errors = [f"gsph: error: {args.case}: {m}" for m in decomposition_problems(case)] or None
     if comm is not None:
         case, errors = comm.bcast((case, errors), root=0)
     if errors:
@@ -98,15 +96,6 @@ def main(argv=None) -> int:
         print(f"gsph: {args.case}: valid", file=sys.stderr)
         return 0
     return _run(case, args, comm)
-
-
-def decomposition_problems(case) -> list[str]:
-    """What a case asks that the slab decomposition cannot do (checked before any work)."""
-    if "x" in case.domain.periodic:
-        return ["domain.periodic: 'x' is periodic, but several MPI ranks slice the domain in slabs "
-                "along x and the slabs do not wrap around yet; run a periodic-x case on one rank "
-                "(periodic 'y' works with any number of ranks)"]
-    return []
 
 
 def _run(case, args, comm=None) -> int:

@@ -19,6 +19,9 @@ class Grid:
     # size and box (lo, hi), only the cell columns x0 .. x0 + ncell[0] - 1 of nx_global.
     x0: int = 0
     nx_global: int = 0  # 0: the grid is the whole grid (ncell[0])
+    # The periodic box along x (lo, hi) where it differs from the grid's: a decomposed run with
+    # periodic x adds a ghost column at either end for the neighbours' shifted halo copies.
+    xwrap: tuple | None = None
 
     @classmethod
     def cover(cls, lo, hi, dim, min_cell) -> "Grid":
@@ -46,14 +49,27 @@ class Grid:
 
     @property
     def gridf(self) -> np.ndarray:
-        """(lo_x, lo_y, lo_z, 1/cell_x, 1/cell_y, 1/cell_z, hi_x, hi_y, hi_z) in float64."""
-        return np.array([*self.lo, *(1.0 / c for c in self.cell), *self.hi], np.float64)
+        """(lo_x, lo_y, lo_z, 1/cell_x, 1/cell_y, 1/cell_z, hi_x, hi_y, hi_z, wrap_lo_x,
+        wrap_hi_x) in float64 (wrap: the periodic box along x)."""
+        wrap = self.xwrap if self.xwrap is not None else (self.lo[0], self.hi[0])
+        return np.array([*self.lo, *(1.0 / c for c in self.cell), *self.hi, *wrap], np.float64)
 
     @property
     def gridn(self) -> np.ndarray:
-        """(nx, ny, nz, x0, nx_global): the cells of this grid and where its columns lie in the
-        global grid (x0 = 0, nx_global = nx without a decomposition)."""
-        return np.array([*self.ncell, self.x0, self.nx_global or self.ncell[0]], np.uint32)
+        """(nx, ny, nz, x0, nx_global, slab): the cells of this grid and where its columns lie
+        in the global grid (x0 = 0, nx_global = nx, slab = 0 without a decomposition; slab = 1
+        on a rank's sub-grid, whose halo columns hold the neighbours' copies, periodic images
+        included, so that nothing wraps there)."""
+        return np.array([*self.ncell, self.x0, self.nx_global or self.ncell[0], 1 if self.nx_global else 0],
+                        np.uint32)
+
+    def with_ghost_columns(self) -> "Grid":
+        """The grid one column wider at either end along x, periodic over the original box."""
+        from dataclasses import replace
+
+        c = self.cell[0]
+        return replace(self, lo=(self.lo[0] - c, *self.lo[1:]), hi=(self.hi[0] + c, *self.hi[1:]),
+                       ncell=(self.ncell[0] + 2, *self.ncell[1:]), xwrap=(self.lo[0], self.hi[0]))
 
     def slab(self, x0: int, nx: int) -> "Grid":
         """The sub-grid of columns x0 .. x0 + nx - 1 of this (global) grid."""

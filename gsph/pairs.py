@@ -43,8 +43,8 @@ P = {name: k for k, name in enumerate(PARAM_NAMES)}
  P_TWO_MU, P_SMAG, P_BLIN, P_HYD, P_WALL_K, P_WALL_R, P_XSPH, P_LX, P_LY) = range(len(PARAM_NAMES))
 
 # Layout of the grid description arrays.
-#   gridf = (lo_x, lo_y, lo_z, inv_cell_x, inv_cell_y, inv_cell_z, hi_x, hi_y, hi_z)
-#   gridn = (nx, ny, nz)
+#   gridf = (lo_x, lo_y, lo_z, inv_cell_x, inv_cell_y, inv_cell_z, hi_x, hi_y, hi_z, wrap_lo_x, wrap_hi_x)
+#   gridn = (nx, ny, nz, x0, nx_global, slab): see gsph.grid.Grid.gridn
 
 
 def aux_layout(phys):
@@ -105,7 +105,7 @@ def make_gather(phys, body, jit=_plain):
         # along a periodic x the row is one contiguous range of cells plus, at either end of the
         # grid, the wrapped cell of the other end
         nseg = I1; xw = I0; sxw = ZERO
-        if PX:
+        if PX and gridn[np.uint32(5)] == U0:   # a rank's slab has the images in its halo columns
             lx = prm[P_LX]
             if cx == I0:
                 nseg = I2; xw = np.int32(nx - I1); sxw = lx
@@ -461,12 +461,13 @@ def make_cell_of(phys, jit=_plain):
 
     wrap = jit(wrap)
 
-    U3 = np.uint32(3); U4 = np.uint32(4)
+    U3 = np.uint32(3); U4 = np.uint32(4); U5 = np.uint32(5)
 
     def cell_of(i, posm, gridf, gridn, cellid):
         nx = np.int32(gridn[U0]); ny = np.int32(gridn[U1]); nz = np.int32(gridn[U2])
-        if PX:
-            posm[i, U0] = wrap(posm[i, U0], gridf[0], gridf[6])
+        # (not on a rank's slab: its halo columns hold shifted periodic images, see gsph.grid)
+        if PX and gridn[U5] == U0:
+            posm[i, U0] = wrap(posm[i, U0], gridf[9], gridf[10])
         if PY:
             posm[i, U1] = wrap(posm[i, U1], gridf[1], gridf[7])
         fx = (posm[i, U0] - gridf[0]) * gridf[3]

@@ -190,32 +190,48 @@ schema_version = 1
 name = "periodic"
 [domain]
 dim = 2
-lo = [0.0, 0.0]
+lo = [0.0, -0.1]
 hi = [0.6, 0.3]
 periodic = ["x"]
 [[solids]]
-center = [0.3, 0.02]
-size = [0.6, 0.04]
+center = [0.3, -0.03]
+size = [0.6, 0.06]
 [[fluid]]
-lo = [0.0, 0.04]
+lo = [0.0, 0.0]
 hi = [0.6, 0.2]
+[[fluid]]
+lo = [0.1, 0.2]
+hi = [0.2, 0.26]
 [sph]
 dp = 0.02
+[physics]
+precision = "double"
+c0 = 10.0
+gravity = [2.0, -9.81]
 [time]
-t_end = 0.1
+t_end = 10.0
+[output]
+progress_interval = 0
 """
 
 
 @needs_mpirun
-def test_periodic_x_on_several_ranks_is_refused_before_any_work(tmp_path):
+@pytest.mark.parametrize("ranks", [2, 3])
+def test_periodic_x_slabs_form_a_ring(tmp_path, ranks):
+    """Periodic x on several ranks: the end slabs exchange halos across the period (shifted
+    copies in ghost columns; with two ranks both faces lead to the same neighbour) and the
+    particles that leave through x = hi re-enter on rank 0."""
     case = tmp_path / "periodic.toml"
     case.write_text(PERIODIC_X)
-    out = tmp_path / "out"
-    proc = subprocess.run([MPIRUN, "-n", "2", sys.executable, "-m", "gsph", str(case), "--out", str(out)], cwd=ROOT,
-                          env=mpi_env(), capture_output=True, text=True, timeout=120)
-    assert proc.returncode == 2, proc.stderr
-    assert proc.stderr.count("domain.periodic") == 1, proc.stderr
-    assert not out.exists()
+    out = tmp_path / "p.npz"
+    mpirun(ranks, DRIVER, case, out, "--steps", 200)
+    res = np.load(out)
+    ref, rows, t = one_rank(case, [], 200)
+    assert_same(ref, res, 1e-10)
+    assert np.array_equal(res["steps"][:, 1], rows[:, 1])
+    start = Simulation(load_case(case), backend=CPU(), write_output=False, log=lambda m: None).host_state().sorted_by_id()
+    wrapped = int(np.sum(ref.posm[:, 0] < start.posm[:, 0] - 0.3))
+    assert wrapped > 5, f"only {wrapped} particles crossed the period"
 
 
 TINY = DAMBREAK.replace("hi = [0.6, 0.4]", "hi = [0.3, 0.15]").replace("hi = [0.2, 0.3]", "hi = [0.1, 0.1]") \

@@ -47,10 +47,6 @@ class Decomposition:
     def __init__(self, sim, comm, options, state=None):
         """Slabs over `state` (default: the scene's initial particles; a restart passes the
         checkpoint's, gathered in one file, so any number of ranks can continue it)."""
-        if sim.phys.periodic_x:
-            from ..cli import decomposition_problems
-
-            raise DecompositionError(decomposition_problems(sim.case)[0])
         self.sim = sim
         self.comm = comm
         self.rank = comm.Get_rank()
@@ -63,7 +59,12 @@ class Decomposition:
         self.target = float(options.max_imbalance)
         self.capacity_factor = float(options.capacity_factor)
         self.cuda_aware = bool(options.cuda_aware) and self.backend.name == "cuda"
-        self.grid = sim.grid                      # the global grid
+        # the global grid; periodic along x: with a ghost column at either end, where the
+        # slabs at the ends of the ring keep their neighbours' copies shifted by the period
+        self.periodic = bool(sim.phys.periodic_x)
+        self.ghost = 1 if self.periodic else 0
+        self.period = sim.grid.hi[0] - sim.grid.lo[0]
+        self.grid = sim.grid.with_ghost_columns() if self.periodic else sim.grid
         self.nxg = self.grid.ncell[0]
         self.nrows = self.grid.ncell[1] * self.grid.ncell[2]
         self.ncells_global = self.grid.ncells
@@ -81,7 +82,7 @@ class Decomposition:
         self.mass_total = float(np.sum(np.asarray(st.posm[:, 3], np.float64)))
         cols = self.host_columns(st.posm)
         hist = np.bincount(cols, minlength=self.nxg)
-        self.bounds = balanced_bounds(hist, self.size)
+        self.bounds = self._balanced(hist)
         self.imbalance = imbalance(slab_counts(hist, self.bounds))
         mine = (cols >= self.bounds[self.rank]) & (cols < self.bounds[self.rank + 1])
         local = ParticleState(**{k: np.ascontiguousarray(getattr(st, k)[mine]) for k in self.fields})
@@ -96,7 +97,7 @@ class Decomposition:
         self.ws = ws
         self._collect()
         self.ops.put(ws.dd_owned, 0, np.ones(n, np.uint8))
-        self.gridn_global = b.to_device(np.array([self.nxg, 1, 1, 0, self.nxg], np.uint32))
+        self.gridn_global = b.to_device(np.array([self.nxg, 1, 1, 0, self.nxg, 0], np.uint32))
         self.identity = b.to_device(np.arange(self.nxg, dtype=np.int32))
         self._set_bounds(self.bounds)
         self._set_local_grid()
@@ -181,17 +182,29 @@ class Decomposition:
         col[ok] = np.minimum(np.floor(f[ok]), self.nxg - 1).astype(np.int64)
         return col
 
+    def _balanced(self, hist):
+        """Bounds over the real columns (the ghost columns, if any, hold no owned particle)."""
+        g = self.ghost
+        if not g:
+            return balanced_bounds(hist, self.size)
+        return balanced_bounds(np.asarray(hist)[g:len(hist) - g], self.size) + g
+
     def _set_bounds(self, bounds):
         self.bounds = np.asarray(bounds, np.int64)
-        self.rank_of_col = self.backend.to_device(rank_of_column(self.bounds))
-        # the x range this rank owns: samplers (gauges, probes) sum only its particles
+        owner = np.zeros(self.nxg, np.int32)   # ghost columns: their neighbour slab's rank
+        owner[self.ghost:self.nxg - self.ghost] = rank_of_column(self.bounds)[self.ghost:]
+        owner[self.nxg - self.ghost:] = self.size - 1
+        self.rank_of_col = self.backend.to_device(owner)
+        # the x range this rank owns: samplers (gauges, probes) sum only its particles (with
+        # periodic x the ends stop at the box: the images beyond it belong to the other end)
         g = self.grid
-        lo = g.lo[0] + self.bounds[self.rank] * g.cell[0] if self.rank > 0 else -np.inf
-        hi = g.lo[0] + self.bounds[self.rank + 1] * g.cell[0] if self.rank + 1 < self.size else np.inf
+        lo = g.lo[0] + self.bounds[self.rank] * g.cell[0] if self.rank > 0 or self.periodic else -np.inf
+        hi = (g.lo[0] + self.bounds[self.rank + 1] * g.cell[0] if self.rank + 1 < self.size or self.periodic
+              else np.inf)
         self.sim.owned_x_range = (float(lo), float(hi))
 
     def _set_local_grid(self):
-        x0, nx = local_columns(self.bounds, self.rank)
+        x0, nx = local_columns(self.bounds, self.rank, self.nxg)
         g = self.ws.grid if hasattr(self.ws, "grid") else None
         if g is None or g.x0 != x0 or g.ncell[0] != nx or g.nx_global == 0:
             self.ws.grid = self.grid.slab(x0, nx)
@@ -218,7 +231,7 @@ class Decomposition:
         # move the bounds once half the allowed imbalance is used: the drift until the next
         # check then stays within it
         if now > 0.5 * self.target:
-            nb = balanced_bounds(hist, self.size)
+            nb = self._balanced(hist)
             if imbalance(slab_counts(hist, nb)) < now and not np.array_equal(nb, self.bounds):
                 self._set_bounds(nb)
                 self.rebalances += 1

@@ -38,6 +38,11 @@ def scatter_vals(k, src, idx, dst):
     dst[idx[k]] = src[k]
 
 
+def add_x(k, rows, s):
+    """rows[k, 0] += s (a periodic image's shift)."""
+    rows[k, 0] = rows[k, 0] + s
+
+
 def destination(i, col, owned, rank_of_col, nranks, code):
     """code[i] = the rank that owns particle i's column, or nranks for a halo copy (dropped)."""
     if owned[i] != np.uint8(0):
@@ -83,6 +88,7 @@ class Ops:
             self._destination = b.launcher(b.jit(destination, fastmath=False))
             self._edge_code = b.launcher(b.jit(edge_code, fastmath=False))
             self._owned_of_cell = b.launcher(b.jit(owned_of_cell, fastmath=False))
+            self._add_x = b.launcher(b.jit(add_x, fastmath=False))
 
     # -- per-particle codes -----------------------------------------------------------------
     def destination(self, n, col, owned, rank_of_col, nranks, code):
@@ -129,6 +135,14 @@ class Ops:
             dst[idx[:m]] = src
             return
         (self._scatter_rows if len(dst.shape) == 2 else self._scatter_vals)(m, src, idx, dst)
+
+    def add_x(self, rows, shift, m):
+        """rows[:m, 0] += shift (device rows on the GPU)."""
+        s = rows.dtype.type(shift)
+        if not self.cuda:
+            rows[:m, 0] += s
+            return
+        self._add_x(m, rows, s)
 
     def put(self, dst, start, host):
         """dst[start:start + len(host)] = host (host numpy array)."""

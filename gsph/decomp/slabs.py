@@ -76,9 +76,10 @@ def rank_of_column(bounds) -> np.ndarray:
     return (np.searchsorted(bounds, np.arange(bounds[-1]), side="right") - 1).astype(np.int32)
 
 
-def local_columns(bounds, rank: int):
-    """(x0, nx) of rank's local grid: its columns and one halo column each side, within the grid."""
-    ncol = int(bounds[-1])
+def local_columns(bounds, rank: int, ncol: int | None = None):
+    """(x0, nx) of rank's local grid: its columns and one halo column each side, within the grid
+    of ncol columns (default bounds[-1]; more with the ghost columns of periodic x)."""
+    ncol = int(bounds[-1]) if ncol is None else int(ncol)
     x0 = max(int(bounds[rank]) - 1, 0)
     x1 = min(int(bounds[rank + 1]) + 1, ncol)
     return x0, x1 - x0
