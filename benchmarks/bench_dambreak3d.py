@@ -2,6 +2,7 @@
 
     python benchmarks/bench_dambreak3d.py --dp 0.005 0.004 --steps 1000
     python benchmarks/bench_dambreak3d.py --compare-dp 0.0125 --compare-steps 100
+    python benchmarks/bench_dambreak3d.py --dp 0.004 --steps 1000 --integrator verlet --phases
 
 Prints particle-steps/s (walls counted, as GPUSPH's MIPPS) for each resolution and integrator,
 and the difference of positions after N steps between the GPU and the CPU backend (double), in
@@ -35,7 +36,7 @@ def make_case(dp, precision, integrator, extra=()):
 class PhaseTimer:
     """Wraps the Kernels passes with CUDA events (or host clocks on the CPU): ms per phase."""
 
-    PHASES = ("sort", "forces", "stats", "predict", "correct", "correct_symplectic")
+    PHASES = ("sort", "forces", "stats", "predict", "correct", "correct_symplectic", "verlet")
 
     def __init__(self, sim):
         self.sim = sim
@@ -108,14 +109,16 @@ def throughput(backend, dp, steps, precision, integrator, warmup=10, phases=Fals
                 steps=steps, wall_s=wall, ms_per_step=1e3 * wall / steps,
                 particle_steps_per_s=n * steps / wall, dt_mean=sim.stats.dt_sum / sim.stats.steps,
                 sim_time=sim.t, setup_and_compile_s=setup, phase_ms=phase_ms,
+                euler_every=getattr(sim.integrator, "config", {}).get("euler_every"),
+                force_passes=sim.integrator.force_passes,
                 wall_per_sim_second=wall / max(sim.t - sim.stats.dt_sum * warmup / sim.stats.steps, 1e-30))
 
 
-def compare(backend, dp, steps, precision):
+def compare(backend, dp, steps, precision, integrator="predictor_corrector"):
     """Positions after `steps` steps: backend (precision) against the CPU in double."""
     out = {}
     for name, be, prec in (("ref", CPU(), "double"), ("test", backend, precision)):
-        case = make_case(dp, prec, "predictor_corrector", [f"time.max_steps={steps}"])
+        case = make_case(dp, prec, integrator, [f"time.max_steps={steps}"])
         sim = Simulation(case, backend=be, write_output=False, log=lambda m: None)
         t0 = time.perf_counter()
         sim.run(progress=False)
@@ -125,7 +128,7 @@ def compare(backend, dp, steps, precision):
     dpos = np.linalg.norm(a.posm[:, :3].astype(float) - b.posm[:, :3].astype(float), axis=1)
     dvel = np.linalg.norm(a.velr[:, :3].astype(float) - b.velr[:, :3].astype(float), axis=1)
     vmax = np.linalg.norm(a.velr[fluid, :3].astype(float), axis=1).max()
-    return dict(dp=dp, steps=steps, precision=precision, particles=int(a.posm.shape[0]),
+    return dict(dp=dp, steps=steps, precision=precision, integrator=integrator, particles=int(a.posm.shape[0]),
                 t_ref=out["ref"][1], t_test=out["test"][1], cpu_wall_s=out["ref"][2], test_wall_s=out["test"][2],
                 max_dpos_over_dp=float(dpos.max() / dp), max_dvel_over_vmax=float(dvel.max() / vmax),
                 rel_drho=float(np.abs(a.velr[:, 3].astype(float) - b.velr[:, 3]).max() / 1000.0))
@@ -140,6 +143,7 @@ def main():
     ap.add_argument("--integrator", nargs="*", default=["predictor_corrector", "symplectic"])
     ap.add_argument("--compare-dp", type=float, nargs="*", default=[])
     ap.add_argument("--compare-steps", type=int, default=100)
+    ap.add_argument("--compare-integrator", default="predictor_corrector")
     ap.add_argument("--json", default=None)
     ap.add_argument("--phases", action="store_true", help="also time each phase (CUDA events)")
     args = ap.parse_args()
@@ -151,7 +155,8 @@ def main():
             for integ in args.integrator:
                 r = throughput(backend, dp, args.steps, prec, integ, phases=args.phases)
                 rows.append(r)
-                print(f"dp={dp:g} N={r['particles']:,} ({r['fluid']:,} fluid) {prec} {integ}: "
+                euler = f" (Euler every {r['euler_every']})" if r["euler_every"] else ""
+                print(f"dp={dp:g} N={r['particles']:,} ({r['fluid']:,} fluid) {prec} {integ}{euler}: "
                       f"{r['ms_per_step']:.3f} ms/step, {r['particle_steps_per_s']:.3e} particle-steps/s, "
                       f"dt {r['dt_mean']:.2e} s, {r['wall_per_sim_second']:.1f} s wall per simulated s "
                       f"(setup+compile {r['setup_and_compile_s']:.1f} s)", flush=True)
@@ -159,9 +164,9 @@ def main():
                     print("    ms/step by phase: " + ", ".join(f"{k} {v:.3f}" for k, v in r["phase_ms"].items()), flush=True)
     for dp in args.compare_dp:
         for prec in ("double", "single"):
-            c = compare(backend, dp, args.compare_steps, prec)
+            c = compare(backend, dp, args.compare_steps, prec, args.compare_integrator)
             checks.append(c)
-            print(f"check dp={dp:g} N={c['particles']:,} {args.compare_steps} steps, {backend.name} {prec} vs cpu double: "
+            print(f"check dp={dp:g} N={c['particles']:,} {args.compare_steps} {c['integrator']} steps, {backend.name} {prec} vs cpu double: "
                   f"max |dx|/dp = {c['max_dpos_over_dp']:.2e}, max |dv|/|v|max = {c['max_dvel_over_vmax']:.2e}, "
                   f"max |drho|/rho0 = {c['rel_drho']:.2e} (cpu {c['cpu_wall_s']:.1f} s, {backend.name} {c['test_wall_s']:.1f} s)",
                   flush=True)

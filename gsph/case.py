@@ -110,9 +110,10 @@ class SPH(_Model):
 class Time(_Model):
     t_end: PositiveFloat = Field(description="Physical end time, s.")
     cfl: Annotated[float, Field(gt=0, le=1)] = Field(0.25, description="Factor on the acoustic and force time-step limits (the viscous limit 0.125 h^2 / nu of the laminar models carries its own factor).")
-    integrator: Literal["predictor_corrector", "symplectic"] = Field(
+    integrator: Literal["predictor_corrector", "symplectic", "verlet"] = Field(
         "predictor_corrector",
-        description="predictor_corrector: GPUSPH's two-pass midpoint scheme; symplectic: DualSPHysics' symplectic scheme (two passes, density by a rational update).")
+        description="predictor_corrector: GPUSPH's two-pass midpoint scheme; symplectic: DualSPHysics' symplectic scheme (two passes, density by a rational update); verlet: DualSPHysics' Verlet scheme (one force pass a step, a first-order step every verlet_euler_every steps).")
+    verlet_euler_every: Literal["auto"] | Annotated[int, Field(ge=2)] = Field("auto", description="verlet: a first-order (Euler) step every this many steps, which removes the spurious mode of the three-level scheme (DualSPHysics' VerletSteps, 40 there). auto: the largest stable N up to 40 for the case's dissipative terms (density diffusion, viscosity) at its cfl; a larger N than the stable one is an error (gsph/verlet_limit.py).")
     dt_max: PositiveFloat | None = Field(None, description="Upper bound on the time step, s.")
     max_steps: Annotated[int, Field(gt=0)] | None = Field(None, description="Stop after this many steps even before t_end.")
 

@@ -28,27 +28,30 @@ class KernelsBase:
         # fastmath for the arithmetic passes; the cell index and the health check stay exact
         fast = self._jit(fastmath=phys.precision == "single" or b.name == "cpu")
         exact = self._jit(fastmath=False)
-        predict, correct, correct_symplectic = make_updates(F, fast)
+        predict, correct, correct_symplectic, verlet = make_updates(F, fast)
         self.launch_forces = b.launcher(pairs.make_force_particle(phys, fast))
         self.launch_cells = b.launcher(pairs.make_cell_of(phys, exact))
         self.launch_predict = b.launcher(predict)
         self.launch_correct = b.launcher(correct)
         self.launch_correct_symplectic = b.launcher(correct_symplectic)
+        self.launch_verlet = b.launcher(verlet)
         self.stats_fn = pairs.make_particle_stats(phys, exact)
         self.models = ModelPasses(b, phys, fast)  # the model menu's extra passes (gsph.model_passes)
-        self.compiled = ["forces", "cells", "predict", "correct", "correct_symplectic", "stats"] + self.models.compiled
+        self.compiled = ["forces", "cells", "predict", "correct", "correct_symplectic", "verlet", "stats"] + self.models.compiled
 
-    def workspace(self, state, grid, prm):
+    def workspace(self, state, grid, prm, scratch=("posm_p", "velr_p", "acc_p")):
         """Device buffers for a run: the state, its spare (the last good state after a sort),
-        the predictor's buffers and the cell arrays."""
+        the integrator's scratch arrays (`scratch`: which of posm_p, velr_p, acc_p it uses) and
+        the cell arrays."""
         b = self.backend
         ws = Workspace()
         ws.n = state.n
         ws.state = ParticleState(**{k: b.to_device(getattr(state, k)) for k in ARRAYS})
         ws.spare = ParticleState(**{k: b.empty(getattr(state, k).shape, getattr(state, k).dtype) for k in ARRAYS})
-        ws.posm_p = b.empty(state.posm.shape, self.F)
-        ws.velr_p = b.empty(state.velr.shape, self.F)
-        ws.acc_p = b.empty(state.acc.shape, self.F)
+        for name in scratch:
+            if name not in ("posm_p", "velr_p", "acc_p"):
+                raise ValueError(f"workspace scratch {name!r}: allowed posm_p, velr_p, acc_p")
+            setattr(ws, name, b.empty(state.posm.shape, self.F))
         ws.cellid = b.empty((ws.n,), np.uint32)
         ws.grid = grid
         ws.gridf = b.to_device(grid.gridf.astype(self.F))
@@ -88,3 +91,10 @@ class KernelsBase:
     def correct_symplectic(self, ws, dt):
         s = ws.state
         self.launch_correct_symplectic(ws.n, s.posm, s.velr, ws.acc_p, ws.velr_p, s.kind, self.F(dt), ws.rho0)
+
+    def verlet(self, ws, dt, dtv, euler):
+        """The Verlet step from the rates in ws.acc_p; ws.state.acc holds (u, v, w, rho) of the
+        step before (see gsph.integrators.Verlet)."""
+        s = ws.state
+        self.launch_verlet(ws.n, s.posm, s.velr, s.acc, ws.acc_p, s.kind, self.F(dt), self.F(dtv),
+                           np.uint32(1 if euler else 0), ws.rho0)

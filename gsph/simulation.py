@@ -74,10 +74,11 @@ class Simulation:
         self.decomp = None
         if self.comm is not None and self.comm.Get_rank() != 0:
             self.log = lambda msg: None
+        self.integrator = make_integrator(case.time.integrator, case)
         t0 = time.perf_counter()
         self.kernels = self.backend.kernels(self.phys)
         if self.comm is None:
-            self.ws = self.kernels.workspace(self.scene.state, self.grid, self.prm)
+            self.ws = self.kernels.workspace(self.scene.state, self.grid, self.prm, self.integrator.scratch)
         else:
             from .decomp import Decomposition
 
@@ -85,7 +86,6 @@ class Simulation:
             self.ws = self.decomp.ws
         self.kernels.models.setup(self.ws, case, self.scene)
         self.setup_wall = time.perf_counter() - t0
-        self.integrator = make_integrator(case.time.integrator)
         self.t = 0.0
         self.step = 0
         self.stats = RunStats()
@@ -317,7 +317,7 @@ class Simulation:
         F = self.phys.float_type
         for name in ("posm", "velr", "acc"):
             setattr(state, name, np.ascontiguousarray(getattr(state, name), F))
-        self.ws = self.kernels.workspace(state, self.grid, self.prm)
+        self.ws = self.kernels.workspace(state, self.grid, self.prm, self.integrator.scratch)
         self.t, self.step = float(attrs["t"]), int(attrs["step"])
         for k, v in json.loads(attrs.get("integrator", "{}")).items():
             setattr(self.integrator, k, v)

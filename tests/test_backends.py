@@ -32,6 +32,7 @@ def _run(case, backend):
 
 @pytest.mark.parametrize("dim,precision,integrator", [
     (2, "double", "predictor_corrector"),
+    (2, "double", "verlet"),
     (2, "single", "symplectic"),
     (3, "double", "symplectic"),
     (3, "single", "predictor_corrector"),

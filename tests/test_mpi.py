@@ -224,3 +224,16 @@ def test_symplectic_two_ranks_match_one_rank(case_file, tmp_path):
     assert res["steps"][-1, 4] > 20 and res["steps"][-1, 5] >= 1   # migrations and a rebalance
     ref, _, _ = one_rank(case_file, sets, 300)
     assert_same(ref, res, 1e-10)
+
+
+@needs_mpirun
+def test_verlet_two_ranks_match_one_rank(case_file, tmp_path):
+    """The one-pass Verlet scheme keeps (u, v, w, rho) of the step before in state.acc: it must
+    migrate with the particles (a wrong row would break the recurrence at once)."""
+    out = tmp_path / "verlet.npz"
+    sets = ["time.integrator=verlet", "physics.c0=10", "decomp.balance_every=5"]
+    mpirun(2, DRIVER, case_file, out, "--steps", 300, *sum((["--set", o] for o in sets), []))
+    res = np.load(out)
+    assert res["steps"][-1, 4] > 20 and res["steps"][-1, 5] >= 1   # migrations and a rebalance
+    ref, _, _ = one_rank(case_file, sets, 300)
+    assert_same(ref, res, 1e-10)

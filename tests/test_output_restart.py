@@ -36,7 +36,7 @@ def _run(case, restart=None):
     return sim
 
 
-@pytest.mark.parametrize("integrator", ["predictor_corrector", "symplectic"])
+@pytest.mark.parametrize("integrator", ["predictor_corrector", "symplectic", "verlet"])
 def test_restart_is_exact(tmp_path, integrator):
     a = _run(_case(tmp_path / "straight", 100, integrator))
     b1 = _run(_case(tmp_path / "split", 50, integrator))

@@ -79,7 +79,7 @@ class Decomposition:
         n = local.n
         self.cap = self._capacity(n)
         padded = ParticleState(**{k: _pad(getattr(local, k), self.cap) for k in self.fields})
-        ws = self.kernels.workspace(padded, self.grid, sim.prm)
+        ws = self.kernels.workspace(padded, self.grid, sim.prm, sim.integrator.scratch)
         b = self.backend
         ws.dd_owned = b.zeros((self.cap,), np.uint8)
         ws.dd_col = b.zeros((self.cap,), np.uint32)

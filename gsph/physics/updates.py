@@ -63,4 +63,31 @@ def make_updates(F, jit=lambda f: f):
         else:
             velr[i, U3] = max(rho1, rho0)
 
-    return jit(predict), jit(correct), jit(correct_symplectic)
+    def verlet(i, posm, velr, prev, acc, kind, dt, dtv, euler, rho0):
+        """DualSPHysics' Verlet step (one force pass): with the rates a^n at t^n,
+            r^{n+1} = r^n + dt v^n + dt^2/2 a^n,
+            v^{n+1} = v^{n-1} + dtv a^n,  rho^{n+1} = rho^{n-1} + dtv (drho/dt)^n,
+        dtv = dt_{n-1} + dt_n (2 dt at a constant step; the two-step recurrence stays centred
+        when the step changes), or the first-order step from v^n, rho^n when euler != 0.
+        prev holds (u, v, w, rho) at t^{n-1} on entry and at t^n on exit. Fixed boundaries
+        integrate only their density (kept >= rho0)."""
+        u = velr[i, U0]; v = velr[i, U1]; w = velr[i, U2]; r = velr[i, U3]
+        if euler != U0:
+            bu = u; bv = v; bw = w; br = r; step = dt
+        else:
+            bu = prev[i, U0]; bv = prev[i, U1]; bw = prev[i, U2]; br = prev[i, U3]; step = dtv
+        rho1 = br + step * acc[i, U3]
+        if kind[i] == FLUID_K:
+            hdt2 = HALF * dt * dt
+            posm[i, U0] += dt * u + hdt2 * acc[i, U0]
+            posm[i, U1] += dt * v + hdt2 * acc[i, U1]
+            posm[i, U2] += dt * w + hdt2 * acc[i, U2]
+            velr[i, U0] = bu + step * acc[i, U0]
+            velr[i, U1] = bv + step * acc[i, U1]
+            velr[i, U2] = bw + step * acc[i, U2]
+            velr[i, U3] = rho1
+        else:
+            velr[i, U3] = max(rho1, rho0)
+        prev[i, U0] = u; prev[i, U1] = v; prev[i, U2] = w; prev[i, U3] = r
+
+    return jit(predict), jit(correct), jit(correct_symplectic), jit(verlet)
