@@ -25,6 +25,9 @@ for p in (Physics(dim=3, precision="single", diffusion="molteni"),
           Physics(dim=3, precision="single", viscosity="sps", wall_slip="free_slip")):
     ptx = force_kernel_ptx(p)
     rows.append(dict(physics=p.describe(), f64=count_f64(ptx), selp=count_wraparound(ptx), registers=registers(ptx)))
+from gsph.cuda.ptx import verlet_kernel_ptx
+ptx = verlet_kernel_ptx()
+rows.append(dict(physics="verlet update kernel", f64=count_f64(ptx), selp=count_wraparound(ptx), registers=registers(ptx)))
 print(json.dumps(rows))
 """
 

@@ -50,6 +50,23 @@ def force_kernel_ptx(phys, cc=(9, 0)) -> str:
     return ptx
 
 
+def verlet_kernel_ptx(cc=(9, 0)) -> str:
+    """PTX of the single-precision Verlet update kernel (gsph.physics.updates)."""
+    from numba import cuda, types
+
+    from ..backend import per_particle_kernel
+    from ..physics.updates import make_updates
+
+    _compile_only_device(cc)
+    jit = lambda fn: cuda.jit(device=True, fastmath=True)(fn)  # noqa: E731
+    verlet = make_updates(np.float32, jit)[3]
+    f2 = types.float32[:, ::1]
+    f = types.float32
+    sig = (types.uint32, types.Tuple((f2, f2, f2, f2, types.uint8[::1], f, f, types.uint32, f)))
+    ptx, _ = cuda.compile_ptx(per_particle_kernel(verlet), sig, cc=cc, fastmath=True)
+    return ptx
+
+
 def count_f64(ptx: str) -> int:
     """float64 arithmetic and conversions (loads/stores of f64 would also count)."""
     return len(re.findall(r"\.f64\b", ptx))
