@@ -356,7 +356,9 @@ class Simulation:
                  f"({self.scene.n_fluid} fluid, {self.scene.n_wall} boundary), dp = {c.sph.dp:g} m, "
                  f"h = {self.h:.4g} m, c0 = {self.c0:.4g} m/s, cells {'x'.join(map(str, self.grid.ncell[:c.domain.dim]))}")
         self.log(f"gsph: backend {self.backend.describe()}; compiled physics: {self.phys.describe()}; "
-                 f"integrator {self.integrator.name} ({self.integrator.force_passes} force pass(es) per step)")
+                 f"integrator {self.integrator.name} ({self.integrator.force_passes} force pass(es) per step"
+                 + (f", an Euler step every {self.integrator.config['euler_every']} steps" if hasattr(self.integrator, "config") else "")
+                 + ")")
         if self.decomp is not None:
             from .decomp.comm import describe_rank
 
