@@ -371,6 +371,12 @@ class Case(_Model):
                 problems.append(f"fluid.{k}: the box is thinner than sph.dp = {self.sph.dp!r}; it would hold no particle")
         if problems:
             raise ValueError("; ".join(problems))
+        if self.time.integrator == "verlet":
+            from .verlet_limit import euler_interval_problem
+
+            problem = euler_interval_problem(self)
+            if problem is not None:
+                raise ValueError(problem)
         return self
 
     @model_validator(mode="after")

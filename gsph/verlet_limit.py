@@ -79,18 +79,29 @@ def max_decay(case) -> tuple[float, str]:
     return float(terms[which]), which
 
 
+def euler_interval_problem(case) -> str | None:
+    """The message for an explicit time.verlet_euler_every above the stable interval, else None
+    (checked with the case, before anything is compiled)."""
+    value = case.time.verlet_euler_every
+    if value == "auto":
+        return None
+    mu, which = max_decay(case)
+    n_stable = euler_limit(MARGIN * mu)
+    if value <= n_stable:
+        return None
+    return (f"time.verlet_euler_every = {value}: the Verlet scheme is unstable with it here: the {which} "
+            f"decays the fastest lattice mode by mu = {mu:.3f} per step (at cfl = {case.time.cfl:g}), and a "
+            f"cycle of N - 1 Verlet steps and one Euler step is stable only for N <= {n_stable} "
+            f"(allowed: 2 ... {n_stable}, or \"auto\"). A smaller time.cfl or physics.delta allows more.")
+
+
 def verlet_euler_every(case) -> int:
     """The Euler interval of a case: time.verlet_euler_every, or with "auto" the largest stable
     N up to 40 (DualSPHysics' default); an explicit N above the stable one is an error."""
-    mu, which = max_decay(case)
-    n_stable = euler_limit(MARGIN * mu)
+    problem = euler_interval_problem(case)
+    if problem is not None:
+        raise ValueError(problem)
     value = case.time.verlet_euler_every
     if value == "auto":
-        return min(40, n_stable)
-    if value > n_stable:
-        raise ValueError(
-            f"time.verlet_euler_every = {value}: the Verlet scheme is unstable with it here: the {which} "
-            f"decays the fastest lattice mode by mu = {mu:.3f} per step (at cfl = {case.time.cfl:g}), and a "
-            f"cycle of N - 1 Verlet steps and one Euler step is stable only for N <= {n_stable} "
-            f"(allowed: 2 ... {n_stable}, or \"auto\"; a smaller time.cfl or physics.delta allows more)")
+        return min(40, euler_limit(MARGIN * max_decay(case)[0]))
     return int(value)

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from gsph.backend import CPU
-from gsph.case import load_case
+from gsph.case import CaseError, load_case
 from gsph.simulation import Simulation, SimulationError
 from gsph import verlet_limit
 
@@ -53,8 +53,10 @@ def test_euler_interval_from_the_case():
     assert which == "density diffusion" and 0.14 < mu < 0.17
     assert verlet_limit.verlet_euler_every(_tank("verlet")) == 27          # auto, with the margin
     assert verlet_limit.verlet_euler_every(_tank("verlet", cfl=0.2)) == 37
-    with pytest.raises(ValueError, match=r"time.verlet_euler_every = 40: .* N <= 27"):
-        Simulation(_tank("verlet", verlet_euler_every=40), backend=CPU(), write_output=False, log=lambda m: None)
+    # an interval beyond the bound: an error of the case, before anything is compiled
+    with pytest.raises(CaseError, match=r"time.verlet_euler_every = 40: .* N <= 27"):
+        _tank("verlet", verlet_euler_every=40)
+    assert _tank("verlet", verlet_euler_every=27).time.verlet_euler_every == 27
 
 
 def test_beyond_the_bound_it_grows(monkeypatch):
@@ -62,6 +64,7 @@ def test_beyond_the_bound_it_grows(monkeypatch):
     the tank at rest blow up within ~700 steps (where the auto interval stays quiet)."""
     monkeypatch.setattr(verlet_limit, "euler_limit", lambda mu, n_max=1000: n_max)
     case = _tank("verlet", verlet_euler_every=40)
+    assert Simulation(case, backend=CPU(), write_output=False, log=lambda m: None).integrator.config["euler_every"] == 40
     with pytest.raises(SimulationError):
         _max_speeds(case, 1000, 100)
 
