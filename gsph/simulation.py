@@ -74,10 +74,11 @@ class Simulation:
         self.decomp = None
         if self.comm is not None and self.comm.Get_rank() != 0:
             self.log = lambda msg: None
+        self.integrator = make_integrator(case.time.integrator, case)
         t0 = time.perf_counter()
         self.kernels = self.backend.kernels(self.phys)
         if self.comm is None:
-            self.ws = self.kernels.workspace(self.scene.state, self.grid, self.prm)
+            self.ws = self.kernels.workspace(self.scene.state, self.grid, self.prm, self.integrator.scratch)
         else:
             from .decomp import Decomposition
 
@@ -85,7 +86,6 @@ class Simulation:
             self.ws = self.decomp.ws
         self.kernels.models.setup(self.ws, case, self.scene)
         self.setup_wall = time.perf_counter() - t0
-        self.integrator = make_integrator(case.time.integrator)
         self.t = 0.0
         self.step = 0
         self.stats = RunStats()
@@ -321,7 +321,7 @@ class Simulation:
             self.decomp = Decomposition(self, self.comm, self.case.decomp, state=state)
             self.ws = self.decomp.ws
         else:
-            self.ws = self.kernels.workspace(state, self.grid, self.prm)
+            self.ws = self.kernels.workspace(state, self.grid, self.prm, self.integrator.scratch)
         self.kernels.models.setup(self.ws, self.case, self.scene)
         self.sorted_at, self.drift, self.step_move = None, 0.0, 0.0
         self.t, self.step = float(attrs["t"]), int(attrs["step"])
@@ -362,7 +362,9 @@ class Simulation:
                  f"({self.scene.n_fluid} fluid, {self.scene.n_wall} boundary), dp = {c.sph.dp:g} m, "
                  f"h = {self.h:.4g} m, c0 = {self.c0:.4g} m/s, cells {'x'.join(map(str, self.grid.ncell[:c.domain.dim]))}")
         self.log(f"gsph: backend {self.backend.describe()}; compiled physics: {self.phys.describe()}; "
-                 f"integrator {self.integrator.name} ({self.integrator.force_passes} force pass(es) per step)")
+                 f"integrator {self.integrator.name} ({self.integrator.force_passes} force pass(es) per step"
+                 + (f", an Euler step every {self.integrator.config['euler_every']} steps" if hasattr(self.integrator, "config") else "")
+                 + ")")
         if self.decomp is not None:
             from .decomp.comm import describe_rank
 
