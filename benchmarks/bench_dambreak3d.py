@@ -24,62 +24,13 @@ sys.path.insert(0, str(ROOT))
 from gsph.backend import CPU, select  # noqa: E402
 from gsph.case import load_case  # noqa: E402
 from gsph.simulation import Simulation  # noqa: E402
+from gsph.bench import PhaseTimer  # noqa: E402,F401  (the phase timer lives in gsph.bench)
 
 
 def make_case(dp, precision, integrator, extra=()):
     return load_case(ROOT / "cases" / "dambreak3d.toml",
                      [f"sph.dp={dp}", f'physics.precision="{precision}"', f'time.integrator="{integrator}"',
                       "time.t_end=100.0", *extra])
-
-
-class PhaseTimer:
-    """Wraps the Kernels passes with CUDA events (or host clocks on the CPU): ms per phase."""
-
-    PHASES = ("sort", "forces", "stats", "predict", "correct", "correct_symplectic")
-
-    def __init__(self, sim):
-        self.sim = sim
-        self.cuda = sim.backend.name == "cuda"
-        self.events = {p: [] for p in self.PHASES}
-        k = sim.kernels
-        for p in self.PHASES:
-            setattr(k, p, self._wrap(p, getattr(type(k), p).__get__(k)))
-
-    def _wrap(self, name, fn):
-        def timed(*args, **kwargs):
-            if self.cuda:
-                from numba import cuda
-
-                e0, e1 = cuda.event(), cuda.event()
-                e0.record()
-                out = fn(*args, **kwargs)
-                e1.record()
-                self.events[name].append((e0, e1))
-            else:
-                t0 = time.perf_counter()
-                out = fn(*args, **kwargs)
-                self.events[name].append(time.perf_counter() - t0)
-            return out
-        return timed
-
-    def reset(self):
-        for p in self.PHASES:
-            self.events[p].clear()
-
-    def ms_per_step(self, steps):
-        from numba import cuda
-
-        out = {}
-        for p, evs in self.events.items():
-            if not evs:
-                continue
-            if self.cuda:
-                evs[-1][1].synchronize()
-                total = sum(cuda.event_elapsed_time(a, b) for a, b in evs)
-            else:
-                total = 1e3 * sum(evs)
-            out[p] = total / steps
-        return out
 
 
 def throughput(backend, dp, steps, precision, integrator, warmup=10, phases=False):

@@ -1,4 +1,4 @@
-"""`gsph CASE.toml` (= `gsph run CASE.toml`), `gsph validate`, `gsph schema`, `gsph info`.
+"""`gsph CASE.toml` (= `gsph run CASE.toml`), `gsph validate`, `gsph schema`, `gsph info`, `gsph bench`.
 
 Exit codes: 0 done, 2 bad input (nothing compiled or written), 3 the run became unstable (the
 last good state was saved), 85 checkpointed but not finished (SIGTERM, SIGUSR1 or the wall-time
@@ -13,7 +13,7 @@ import sys
 
 from .case import CaseError, json_schema, load_case, reference_markdown, resolved_toml
 
-COMMANDS = ("run", "validate", "schema", "info", "plot")
+COMMANDS = ("run", "validate", "schema", "info", "plot", "bench")
 
 
 def _case_args(p):
@@ -41,6 +41,23 @@ def parser() -> argparse.ArgumentParser:
     sch = sub.add_parser("schema", help="print the case JSON Schema (or the Markdown reference)")
     sch.add_argument("--markdown", action="store_true", help="the key reference as Markdown")
     sub.add_parser("info", help="versions and the backends this machine offers")
+    b = sub.add_parser("bench", help="particle-steps/s, phases, memory and neighbours per particle, force-kernel "
+                                     "bandwidth and FLOP rate at a list of particle counts (gsph.bench)")
+    b.add_argument("--backend", choices=("auto", "cpu", "cuda"), default="auto")
+    b.add_argument("--device", type=int, default=0)
+    b.add_argument("--scenes", nargs="+", default=["dambreak3d", "stillwater3d"], metavar="SCENE",
+                   help="dambreak3d and/or stillwater3d")
+    b.add_argument("--n", nargs="+", default=["1M", "4M", "16M", "64M"], metavar="COUNT",
+                   help="target particle counts (dp is chosen from each; sizes that cannot fit are skipped)")
+    b.add_argument("--dp", type=float, nargs="+", default=None, help="particle spacings instead of --n")
+    b.add_argument("--steps", type=int, default=50, help="timed steps per row (after the warm-up)")
+    b.add_argument("--warmup", type=int, default=10, help="steps before timing (compilation, first sort)")
+    b.add_argument("--no-phases", action="store_true", help="skip the instrumented run of the per-phase times")
+    b.add_argument("--no-cpu", action="store_true", help="skip the CPU row (njit, 2D dam break)")
+    b.add_argument("--cpu-dp", type=float, default=40.0, metavar="A_OVER_DP",
+                   help="CPU row resolution: dp = a / A_OVER_DP of the 2D dam break")
+    b.add_argument("--cpu-steps", type=int, default=200)
+    b.add_argument("--json", default=None, help="write every number to this JSON file")
     from .analysis.plot import add_parser as _plot_parser
 
     _plot_parser(sub)
@@ -60,6 +77,8 @@ def main(argv=None) -> int:
         return 0
     if args.command == "info":
         return _info()
+    if args.command == "bench":
+        return _bench(args)
     if args.command == "plot":
         from .analysis.plot import main as plot_main
 
@@ -155,6 +174,32 @@ def _run(case, args, comm=None) -> int:
     if root:
         print(f"gsph: output in {sim.out_dir}")
     return exit_code(sim.stop_reason)
+
+
+def _bench(args) -> int:
+    from . import backend as backends
+    from .bench import SCENES, parse_count, run_bench
+
+    try:
+        for s in args.scenes:
+            if s not in SCENES:
+                raise ValueError(f"bench --scenes {s!r}: allowed {', '.join(SCENES)}")
+        counts = [parse_count(x) for x in args.n]
+        for name, v in (("--steps", args.steps), ("--cpu-steps", args.cpu_steps)):
+            if v < 1:
+                raise ValueError(f"bench {name} {v}: must be at least 1")
+        if args.warmup < 0:
+            raise ValueError(f"bench --warmup {args.warmup}: must be >= 0")
+        if args.dp is not None and any(not d > 0 for d in args.dp):
+            raise ValueError(f"bench --dp {args.dp}: every spacing must be > 0")
+        be = backends.select(args.backend, args.device)
+    except Exception as exc:
+        print(f"gsph: error: {exc}", file=sys.stderr)
+        return 2
+    run_bench(be, scenes=args.scenes, counts=counts, dps=args.dp, steps=args.steps, warmup=args.warmup,
+              phases=not args.no_phases, cpu=not args.no_cpu, cpu_dp_over_a=args.cpu_dp, cpu_steps=args.cpu_steps,
+              json_path=args.json)
+    return 0
 
 
 def _info() -> int:
