@@ -18,8 +18,8 @@ for p in $PARTS; do
   t=$(left ${LIMIT_S:-600}); [ "$t" -le 5 ] && { echo "== $p: no time left"; continue; }
   case $p in
     ref) echo "== CUDA C reference ($t s)"; timeout $(left ${REF_S:-150}) python3 benchmarks/bench_force_reference.py \
-           --dp 0.004 0.0025 --warm-steps 100 --json "$OUT/reference.json" 2>&1 | grep -v -i warn | tee "$OUT/reference.log" ;;
-    sweep) echo "== gsph bench 1M 4M 16M"; timeout $(left ${SWEEP_S:-300}) python3 -m gsph bench --backend cuda --n 1M 4M 16M \
+           --dp ${REF_DP:-0.004 0.0025} --warm-steps 100 --json "$OUT/reference.json" 2>&1 | grep -v -i warn | tee "$OUT/reference.log" ;;
+    sweep) echo "== gsph bench 1M 4M 16M"; timeout $(left ${SWEEP_S:-300}) python3 -m gsph bench --backend cuda --n ${SWEEP_N:-1M 4M 16M} --scenes ${SCENES:-dambreak3d stillwater3d} \
            --steps ${SWEEP_STEPS:-50} --warmup 10 --no-cpu --json "$OUT/bench.json" 2>&1 | grep -v -i warn | tee "$OUT/bench.log" ;;
     cpu) echo "== CPU row"; timeout $(left ${CPU_S:-120}) python3 -c "
 import json, sys; from gsph.bench import cpu_row
