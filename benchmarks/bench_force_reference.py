@@ -15,9 +15,10 @@ __cuda_array_interface__ (no copy). Timing: CUDA events around `--launches` laun
 Agreement (float32 rounding): for each output component (ax, ay, az, drho/dt) of each particle,
 a float64 instantiation of the same CUDA C code gives the value and S, the sum over the
 particle's neighbours of the absolute values of the rounding-sensitive parts of the terms
-(|m fgrad| sum_k |dv_k r_k| for the continuity term, |m fgrad r_k| (B (x_i^7 + 1) / rho_i^2 +
-B (x_j^7 + 1) / rho_j^2 + |Pi|) for the momentum term: the Tait pressure p = B (x^7 - 1) loses its
-leading digits to the subtraction, and v_ij . r_ij cancels). A float32 evaluation of a sum of K
+(m G sum_k |dv_k r_k| for the continuity term, m G |r_k| (B (x_i^7 + 1) / rho_i^2 +
+B (x_j^7 + 1) / rho_j^2 + |Pi|) for the momentum term, with G = |fgrad| (1 + 1.5 q / t): the Tait
+pressure p = B (x^7 - 1) loses its leading digits to the subtraction, v_ij . r_ij cancels, and so
+does t = 1 - q/2 of the Wendland gradient near the edge of the support). A float32 evaluation of a sum of K
 such terms, each a chain of ~10 rounded operations (2-ulp approximate division and square root),
 is within (K + C) u S of the exact value (u = 2^-24, C = 16; the standard recursive-summation
 bound), so two float32 evaluations that differ only in rounding agree within 2 (K + C) u S, with K
@@ -165,7 +166,8 @@ def gpu(args):
                 e1.synchronize()
                 times[kk].append(cp.cuda.get_elapsed_time(e0, e1) / args.launches)
         med = {kk: float(np.median(v)) for kk, v in times.items()}
-        regs_nb = int(k.launch_forces.kernel.get_regs_per_thread())
+        regs = k.launch_forces.kernel.get_regs_per_thread()  # a dict when several signatures were compiled
+        regs_nb = int(max(regs.values())) if isinstance(regs, dict) else int(regs)
         row = dict(dp=dp, particles=n, fluid=int(sim.scene.n_fluid), warm_steps=args.warm_steps, t=sim.t,
                    neighbours_mean=nb["neighbours_mean"], neighbours_max=nb["neighbours_max"],
                    candidates_mean=nb["candidates_mean"], ms=med, ms_all=times,

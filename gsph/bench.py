@@ -579,7 +579,7 @@ def run_bench(backend, scenes=SCENES, counts=DEFAULT_N, dps=None, steps=50, warm
             if json_path:
                 Path(json_path).write_text(json.dumps(result, indent=2))
     if cpu:
-        result["cpu"] = cpu_row(cpu_dp_over_a, cpu_steps, log=log)
+        result["cpu"] = cpu_row(cpu_dp_over_a, cpu_steps, warmup=min(10, cpu_steps), log=log)
     if json_path:
         Path(json_path).write_text(json.dumps(result, indent=2))
     log(table(result))

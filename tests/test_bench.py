@@ -3,6 +3,10 @@ its neighbour counts match a brute-force count, dp is chosen from the particle c
 arguments are refused with a message naming the option."""
 
 import json
+import os
+import shutil
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -25,7 +29,7 @@ def _check_result(result, scenes):
     assert [r["scene"] for r in result["rows"]] == list(scenes)
     for r in result["rows"]:
         assert r["particles"] > r["fluid"] > 0
-        assert r["steps"] >= 1 and r["ms_per_step"] > 0 and r["particle_steps_per_s"] > 0
+        assert r["steps"] >= 1 and r["dt_mean"] > 0 and r["ms_per_step"] > 0 and r["particle_steps_per_s"] > 0
         assert 0 < r["neighbours_mean"] <= r["neighbours_max"] <= r["candidates_mean"] * 10
         assert r["force_flops"] > 0 and r["force_bytes_requested"] > r["force_bytes_compulsory"] > 0
         # the workspace holds at least the state, its spare and the predictor's buffers
@@ -45,7 +49,7 @@ def test_bench_cpu_tiny(tmp_path):
 
 
 def test_bench_cuda_simulator_tiny():
-    result = bench.run_bench(CUDA(), scenes=("stillwater3d",), dps=[TINY_DP], steps=1, warmup=1, cpu=False,
+    result = bench.run_bench(CUDA(), scenes=("stillwater3d",), dps=[TINY_DP], steps=1, warmup=0, cpu=False,
                              log=lambda m: None)
     _check_result(result, ["stillwater3d"])
 
@@ -96,3 +100,16 @@ def test_bench_cli_bad_arguments(argv, words, capsys):
     err = capsys.readouterr().err
     for w in words:
         assert w in err, err
+
+
+@pytest.mark.skipif(os.environ.get("GSPH_TEST_SLOW") != "1", reason="slow (compiles force.cu as C++): GSPH_TEST_SLOW=1")
+def test_cuda_reference_matches_the_physics(root):
+    """benchmarks/cuda_reference/force.cu (the CUDA C reference of the force kernel), compiled as
+    host C++, agrees with the njit force pass within the float32 rounding bound: the reference
+    still has gsph's arithmetic after a change to the physics."""
+    if shutil.which("g++") is None:
+        pytest.skip("no g++")
+    proc = subprocess.run([sys.executable, str(root / "benchmarks" / "bench_force_reference.py"), "--host-check",
+                           "--dp", "0.06", "--warm-steps", "5"], capture_output=True, text=True, timeout=900)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    assert "within: True" in proc.stdout and "within: False" not in proc.stdout, proc.stdout

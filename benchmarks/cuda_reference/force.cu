@@ -131,6 +131,13 @@ __device__ __forceinline__ void force_one(unsigned i, const float* __restrict__ 
                 const T r = sqrt_t<T>(r2);
                 const T q = r * inv_h;
                 const T fgrad = gnorm * wendland_dw<T>(q) / r;
+                // the rounding scale of the kernel gradient: t = 1 - q/2 cancels near the support's
+                // edge, so a relative error u in q moves dw by u q |d dw/dq| = |dw| (1.5 q / t) u
+                T fg_s = 0;
+                if (sizeof(T) == 8) {
+                    const T tq = T(1) - T(0.5) * q;
+                    fg_s = q < T(2) ? gnorm * T(5) * q * tq * tq * (abs_t(tq) + T(1.5) * q) / r : T(0);
+                }
                 T uj, vj, wj, rhoj;
                 if (VEC) {
                     float4 vv = Rec<VEC>::all(velr, j);
@@ -146,7 +153,7 @@ __device__ __forceinline__ void force_one(unsigned i, const float* __restrict__ 
                 drho += t;
                 // the rounding scale of v_ij . r_ij: the sum of the absolute products
                 const T vr_abs = abs_t(du * rx) + abs_t(dv * ry) + abs_t(dwz * rz);
-                if (sizeof(T) == 8) s_drho += abs_t(mj * fgrad) * vr_abs;
+                if (sizeof(T) == 8) s_drho += mj * fg_s * vr_abs;
                 if (fluid_i) {
                     const T volj = mj / rhoj;
                     T pij = pri + tait<T>(rhoj, inv_rho0, B) / (rhoj * rhoj);
@@ -159,13 +166,13 @@ __device__ __forceinline__ void force_one(unsigned i, const float* __restrict__ 
                         const T mu_a = h * vr_abs / (r2 + eta2);
                         const T pscale = pabs_i + tait_scale<T>(rhoj, inv_rho0, B) / (rhoj * rhoj)
                                          + (alpha * c0 * mu_a + beta * mu_a * mu_a) / (T(0.5) * (rhoi + rhoj));
-                        const T g = abs_t(mj * fgrad) * pscale;
+                        const T g = mj * fg_s * pscale;
                         s_ax += g * abs_t(rx); s_ay += g * abs_t(ry); s_az += g * abs_t(rz);
                     }
                     if (fluid_j) {  // Molteni-Colagrossi (gsph.physics.diffusion.make_molteni)
                         t = -dcoef * T(2) * (rhoj - rhoi) * fgrad * r2 / (r2 + eta2) * volj;
                         drho += t;
-                        if (sizeof(T) == 8) s_drho += abs_t(t);
+                        if (sizeof(T) == 8) s_drho += abs_t(dcoef * T(2) * (rhoj - rhoi) * fg_s * r2 / (r2 + eta2) * volj);
                     }
                 }
             }
