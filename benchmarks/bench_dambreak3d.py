@@ -22,15 +22,13 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from gsph.backend import CPU, select  # noqa: E402
-from gsph.case import load_case  # noqa: E402
+from gsph import bench  # noqa: E402  (the scenes and the phase timer live in gsph.bench)
+from gsph.bench import PhaseTimer  # noqa: E402
 from gsph.simulation import Simulation  # noqa: E402
-from gsph.bench import PhaseTimer  # noqa: E402,F401  (the phase timer lives in gsph.bench)
 
 
 def make_case(dp, precision, integrator, extra=()):
-    return load_case(ROOT / "cases" / "dambreak3d.toml",
-                     [f"sph.dp={dp}", f'physics.precision="{precision}"', f'time.integrator="{integrator}"',
-                      "time.t_end=100.0", *extra])
+    return bench.make_case("dambreak3d", dp, precision, integrator, extra)
 
 
 def throughput(backend, dp, steps, precision, integrator, warmup=10, phases=False):

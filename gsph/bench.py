@@ -553,7 +553,9 @@ def run_bench(backend, scenes=SCENES, counts=DEFAULT_N, dps=None, steps=50, warm
                   byte_model=dict(own=BYTES_OWN, candidate=BYTES_CANDIDATE, neighbour=BYTES_NEIGHBOUR,
                                   offsets=BYTES_OFFSETS_READ))
     log(f"gsph bench: {backend.describe()}" + ("" if bw is None else f", device copy {bw / 1e9:.0f} GB/s"))
-    per_particle = None  # device bytes per particle measured so far (to skip sizes that cannot fit)
+    # device bytes per particle (to skip sizes that cannot fit): 190 measured on an H200
+    # (benchmarks/RESULTS.md) until a row of this run measures it
+    per_particle = 190.0 if _real_gpu(backend) else None
     if _real_gpu(backend):
         # compile and load every kernel first (a small run of each scene), so that the memory
         # measured for a row is the row's arrays, not modules and their local-memory reserve
@@ -575,7 +577,7 @@ def run_bench(backend, scenes=SCENES, counts=DEFAULT_N, dps=None, steps=50, warm
             row["target"] = target
             result["rows"].append(row)
             if row["device_bytes_per_particle"]:
-                per_particle = max(per_particle or 0.0, row["device_bytes_per_particle"])
+                per_particle = row["device_bytes_per_particle"]
             if json_path:
                 Path(json_path).write_text(json.dumps(result, indent=2))
     if cpu:
