@@ -174,6 +174,16 @@ def runup_r2(runup, spin_up=None, dim: str = "time"):
     return out
 
 
+def front_of(xs, max_gap: float) -> float:
+    """The largest of the fluid coordinates xs reached from the smallest without a gap wider
+    than max_gap (NaN when there is none)."""
+    xs = np.sort(np.asarray(xs, float)[np.isfinite(xs)])
+    if len(xs) == 0:
+        return float("nan")
+    gaps = np.nonzero(np.diff(xs) > max_gap)[0]
+    return float(xs[gaps[0]] if len(gaps) else xs[-1])
+
+
 def front_position(particles, axis: str = "x", max_gap: float | None = None):
     """Surge front of a dam break: for each time, the largest `axis` coordinate of the fluid
     particles (kind == 0) that is connected to the body of the fluid (gaps along the axis
@@ -188,12 +198,7 @@ def front_position(particles, axis: str = "x", max_gap: float | None = None):
     kind = ds["kind"].values if "kind" in ds else np.zeros(x.shape[-1], np.int8)
     fronts = []
     for k in range(x.sizes["time"]):
-        xs = np.sort(np.asarray(x.isel(time=k).values, float)[(kind == 0) & np.isfinite(x.isel(time=k).values)])
-        if len(xs) == 0:
-            fronts.append(np.nan)
-            continue
-        gaps = np.nonzero(np.diff(xs) > max_gap)[0]
-        fronts.append(xs[gaps[0]] if len(gaps) else xs[-1])
+        fronts.append(front_of(np.asarray(x.isel(time=k).values, float)[kind == 0], max_gap))
     coords = {"time": x["time"]} if "time" in x.coords else {}
     if "elapsed_time" in ds.coords or "elapsed_time" in ds:
         coords["elapsed_time"] = ("time", np.atleast_1d(ds["elapsed_time"].values))

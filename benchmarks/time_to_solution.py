@@ -1,0 +1,114 @@
+"""Time to solution of the reference scene (issue 7): wall seconds for 1 s of GPUSPH's
+DamBreak3D, and the surge front against a reference run of the same scene.
+
+    python benchmarks/time_to_solution.py --dp 0.004 --integrator verlet --backend cuda --json out.json
+    python benchmarks/time_to_solution.py --dp 0.0125 --integrator predictor_corrector \
+        --backend cpu --precision double --json ref.json
+    python benchmarks/time_to_solution.py --compare run.json ref.json
+
+Runs from t = 0 to --t-end (compilation included in the wall time, and also reported apart),
+sampling the front (largest x of the fluid connected to the column, gaps < 2 dp) every --sample
+s; --compare prints the largest front difference (m and in dp) between two runs' series.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from gsph.analysis.waves import front_of  # noqa: E402
+from gsph.backend import CPU, select  # noqa: E402
+from gsph.case import load_case  # noqa: E402
+from gsph.simulation import Simulation  # noqa: E402
+
+
+def run(args) -> dict:
+    case = load_case(ROOT / "cases" / "dambreak3d.toml",
+                     [f"sph.dp={args.dp}", f'physics.precision="{args.precision}"',
+                      f'time.integrator="{args.integrator}"', f"time.t_end={args.t_end}", *args.set])
+    backend = CPU() if args.backend == "cpu" else select(args.backend)
+    wall0 = time.perf_counter()
+    sim = Simulation(case, backend=backend, write_output=False, log=lambda m: None)
+    sim.integrator.start(sim)
+    times, fronts = [], []
+
+    def sample():
+        s = sim.host_state()
+        times.append(sim.t)
+        fronts.append(front_of(s.posm[s.kind == 0, 0], 2.0 * case.sph.dp))
+
+    sample()
+    next_t = args.sample
+    first = None
+    while sim.t < args.t_end - 1e-12:
+        sim.advance()
+        if first is None:
+            backend.synchronize()
+            first = time.perf_counter() - wall0
+        if sim.t >= next_t - 1e-12:
+            sample()
+            next_t += args.sample
+    backend.synchronize()
+    wall = time.perf_counter() - wall0
+    n = sim.n_particles
+    out = {"case": "dambreak3d", "dp": args.dp, "particles": int(n), "integrator": args.integrator,
+           "precision": args.precision, "backend": backend.describe(), "t_end": sim.t, "steps": sim.step,
+           "wall_s": wall, "setup_and_first_step_s": first, "wall_per_sim_s": wall / sim.t,
+           "steps_wall_per_sim_s": (wall - first) / sim.t, "dt_mean": sim.t / sim.step,
+           "ms_per_step": 1e3 * (wall - first) / max(sim.step - 1, 1),
+           "particle_steps_per_s": n * (sim.step - 1) / max(wall - first, 1e-12),
+           "time": times, "front": fronts}
+    print(f"dambreak3d dp={args.dp} ({n} particles) {args.integrator} {args.precision} on {backend.describe()}: "
+          f"t = {sim.t:.4f} s in {sim.step} steps, wall {wall:.1f} s ({first:.1f} s set-up and first step): "
+          f"{out['wall_per_sim_s']:.1f} s per simulated s ({out['steps_wall_per_sim_s']:.1f} without set-up), "
+          f"{out['ms_per_step']:.3f} ms/step, front at t_end {fronts[-1]:.4f} m")
+    return out
+
+
+def compare(a_path, b_path):
+    a, b = (json.loads(Path(p).read_text()) for p in (a_path, b_path))
+    tb = np.asarray(b["time"])
+    fb = np.asarray(b["front"])
+    ta = np.asarray(a["time"])
+    fa = np.interp(tb, ta, np.asarray(a["front"]))
+    ok = tb <= min(ta[-1], tb[-1])
+    d = np.abs(fa[ok] - fb[ok])
+    dp = max(a["dp"], b["dp"])
+    k = int(np.argmax(d))
+    print(f"front of {a_path} ({a['integrator']}, {a['precision']}, dp {a['dp']}) against {b_path} "
+          f"({b['integrator']}, {b['precision']}, dp {b['dp']}): max |dx| = {d[k]:.4f} m = {d[k] / dp:.2f} dp "
+          f"at t = {tb[ok][k]:.3f} s, mean {d.mean():.4f} m over {ok.sum()} samples")
+    return float(d[k])
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--dp", type=float, default=0.004)
+    ap.add_argument("--integrator", default="verlet")
+    ap.add_argument("--precision", default="single")
+    ap.add_argument("--backend", default="cuda")
+    ap.add_argument("--t-end", type=float, default=1.0)
+    ap.add_argument("--sample", type=float, default=0.02)
+    ap.add_argument("--set", action="append", default=[], help="extra case overrides key=value")
+    ap.add_argument("--json")
+    ap.add_argument("--compare", nargs=2, metavar=("RUN", "REFERENCE"))
+    args = ap.parse_args(argv)
+    if args.compare:
+        compare(*args.compare)
+        return 0
+    out = run(args)
+    if args.json:
+        Path(args.json).write_text(json.dumps(out, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
