@@ -1,0 +1,107 @@
+"""Shared pieces of the validation scripts: the command line, one run of a case with its cost
+recorded in run.json (wall time, steps, particle-steps, the machine), and where the data are.
+
+Every script runs from the repository root or anywhere else: it puts the repository on sys.path.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+CASES = ROOT / "cases"
+
+
+def data_dir() -> Path:
+    """The reference data: $GSPH_DATA, else shared/data beside or inside the repository."""
+    env = os.environ.get("GSPH_DATA")
+    for p in ([Path(env)] if env else []) + [ROOT / "shared" / "data", ROOT.parent / "shared" / "data"]:
+        if p.is_dir():
+            return p
+    raise FileNotFoundError("reference data not found: set GSPH_DATA to the shared/data directory")
+
+
+def parser(description: str, default_out: str) -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(description=description)
+    p.add_argument("--backend", choices=("cpu", "cuda", "auto"), default="cpu",
+                   help="compute backend (default cpu)")
+    p.add_argument("--out", default=default_out, help=f"output directory (default {default_out})")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="extra case overrides, as for gsph --set")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
+    return p
+
+
+def machine(backend_description: str) -> str:
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    if backend_description.startswith("cuda ("):
+        return backend_description[len("cuda ("):].split(",")[0]
+    return f"{cpu}, {os.cpu_count()} cores"
+
+
+def git_commit() -> str:
+    try:
+        return subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], capture_output=True,
+                              text=True, timeout=10).stdout.strip() or "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def run_case(case_path, overrides, backend: str, out_dir, label: str, quiet: bool = False, extra: dict | None = None):
+    """Run one case (gsph's own time loop and output writers) into out_dir and write
+    out_dir/run.json with its cost; returns the Simulation."""
+    from gsph import backend as backends
+    from gsph.case import load_case
+    from gsph.simulation import Simulation
+
+    out_dir = Path(out_dir)
+    case = load_case(case_path, list(overrides) + [f"run.backend={json.dumps(backend)}",
+                                                    f"output.dir={json.dumps(str(out_dir))}"])
+    be = backends.select(case.run.backend)
+    t0 = time.perf_counter()
+    sim = Simulation(case, backend=be, log=(lambda m: None) if quiet else None)
+    sim.run(progress=not quiet)
+    wall = time.perf_counter() - t0
+    n = sim.n_particles
+    st = sim.stats
+    desc = be.describe()
+    info = {
+        "label": label, "case": str(Path(case_path).resolve().relative_to(ROOT)) if Path(case_path).resolve().is_relative_to(ROOT) else str(case_path),
+        "overrides": list(overrides), "dp": case.sph.dp, "dim": case.domain.dim,
+        "n_fluid": int(sim.scene.n_fluid), "n_wall": int(sim.scene.n_wall), "n_particles": int(n),
+        "t_end": float(sim.t), "steps": int(st.steps), "particle_steps": float(n) * st.steps,
+        "wall_s": wall, "loop_wall_s": float(st.wall), "first_step_wall_s": float(st.first_step_wall),
+        "particle_steps_per_s": st.steps_per_second() * n, "backend": desc, "machine": machine(desc),
+        "precision": case.physics.precision, "c0": float(sim.c0), "commit": git_commit(),
+        "date": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+    }
+    info.update(extra or {})
+    (out_dir / "run.json").write_text(json.dumps(info, indent=1) + "\n")
+    return sim
+
+
+def read_run(out_dir) -> dict:
+    return json.loads((Path(out_dir) / "run.json").read_text())
+
+
+def find_runs(outputs, case: str, marker: str = "run.json") -> list[Path]:
+    """The run directories OUT/<case>/<label>/ holding `marker`, over one or more OUT."""
+    if isinstance(outputs, (str, Path)):
+        outputs = [outputs]
+    return [d for out in outputs for d in sorted((Path(out) / case).glob("*")) if (d / marker).exists()]

@@ -1,0 +1,186 @@
+"""2D dam break (Martin & Moyce 1952; Koshizuka & Oka 1996): surge front against time.
+
+    python validation/dambreak2d.py [--backend cpu] [--resolutions 20,40,60] [--out out/validation]
+
+runs cases/dambreak2d.toml (column a = 0.146 m wide, 2a high, tank 4a) at dp = a/N for each N
+to T = t sqrt(2g/a) = 3.6, into OUT/dambreak2d/aN/ (particles every 5 ms, a transect of the
+fluid depth along the bed, run.json with the cost). `validation/report.py OUT` compares
+the front with the three data sets for 0 < T < 3.5 (target: within 5 % for 1 <= T <= 3 at
+the finest resolution).
+
+The front is measured three ways, because the definition matters at the 5 % level:
+  x_max   the farthest fluid particle (centre);
+  x_conn  the farthest particle of the fluid connected to the body (gaps < 2 dp, splashes out);
+  x_wet   the end of the wet bed on the transect: the first column from the back wall whose
+          fluid-fraction water depth (phi = 0.4 crossing) is below one dp.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import common  # noqa: E402
+
+A = 0.146
+G = 9.81
+TSCALE = math.sqrt(2 * G / A)          # T = t sqrt(2 g / a)
+T_END = 3.6
+DATA = {
+    "Koshizuka & Oka 1996": "dambreak2d_koshizuka_oka1996_front_exp_pysph.csv",
+    "Martin & Moyce 1952, a = 2.25 in": "dambreak2d_martin_moyce1952_front_n2eq2_a2.25in_pysph.csv",
+    "Martin & Moyce 1952, a = 1.125 in": "dambreak2d_martin_moyce1952_front_n2eq2_a1.125in_pysph.csv",
+}
+WINDOW = (1.0, 3.0)
+TARGET = 0.05
+
+
+def overrides(n: int, extra=()):
+    dp = A / n
+    return [f"sph.dp={dp!r}", f"time.t_end={T_END / TSCALE!r}", "output.particles.dt=0.005",
+            "output.gauges.dt=0.0025", f"output.transect.x=[{0.5 * dp!r}, {4 * A - 0.5 * dp!r}, {dp!r}]",
+            "checkpoint.at_end=false", "output.progress_interval=10.0", *extra]
+
+
+def main(argv=None):
+    p = common.parser(__doc__.splitlines()[0], "out/validation")
+    p.add_argument("--resolutions", default="20,40,60", help="comma-separated N of dp = a/N (default 20,40,60)")
+    p.add_argument("--tag", default="", help="suffix of the run directories (variants: --tag free_slip --set ...)")
+    args = p.parse_args(argv)
+    for n in [int(s) for s in args.resolutions.split(",") if s]:
+        label = f"a{n}" + (f"_{args.tag}" if args.tag else "")
+        out = Path(args.out) / "dambreak2d" / label
+        common.run_case(common.CASES / "dambreak2d.toml", overrides(n, args.overrides), args.backend, out,
+                        label, args.quiet, {"a_over_dp": n, "variant": args.tag or "default"})
+        print(f"dambreak2d: {label} done: {out}", flush=True)
+    return 0
+
+
+# ------------------------------------------------------------------------------ comparison
+def load_data():
+    from gsph.analysis.validation import read_data_csv
+
+    out = {}
+    for name, fname in DATA.items():
+        _, _, arr = read_data_csv(common.data_dir() / fname)
+        out[name] = arr[np.argsort(arr[:, 0])]
+    return out
+
+
+def fronts(run_dir):
+    """dict of T and the three front definitions Z = x / a from one run's output."""
+    import glob
+
+    import xarray as xr
+
+    from gsph.analysis.validation import wet_front
+    from gsph.analysis.waves import front_position
+
+    run_dir = Path(run_dir)
+    files = sorted(glob.glob(str(run_dir / "particles" / "particles_*.nc")))
+    t, zmax, zconn = [], [], []
+    for f in files:
+        with xr.open_dataset(f) as ds:
+            x = ds["x"].values[0]
+            kind = ds["kind"].values
+            t.append(float(ds["elapsed_time"].values[0]))
+            zmax.append(float(np.nanmax(x[kind == 0])) / A)
+            zconn.append(float(front_position(ds).values[0]) / A)
+    out = {"T": np.array(t) * TSCALE, "x_max": np.array(zmax), "x_conn": np.array(zconn)}
+    with xr.open_dataset(run_dir / "transect.nc") as tr:
+        dp = float(tr.attrs["dp"])
+        tt = np.asarray(tr["elapsed_time"].values, float)
+        out["T_wet"] = tt * TSCALE
+        out["x_wet"] = wet_front(tr["x"].values, tr["fluid_depth"].values, dp) / A
+    return out
+
+
+def report(outputs: list[Path], figdir: Path) -> str:
+    """Markdown section (and figure) for every dambreak2d run under outputs."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from gsph.analysis.validation import best_time_shift, errors_at
+
+    runs = sorted(common.find_runs(outputs, "dambreak2d", "run.json"),
+                  key=lambda d: (common.read_run(d).get("variant", ""), common.read_run(d)["a_over_dp"]))
+    if not runs:
+        return ""
+    data = load_data()
+    lines = ["## 2D dam break: surge front (Martin & Moyce 1952; Koshizuka & Oka 1996)", "",
+             "Column a = 0.146 m wide and 2a high in a tank 4a long (`cases/dambreak2d.toml`: Wendland C2, "
+             "artificial viscosity alpha = 0.1, Molteni delta = 0.1, double precision, dynamic no-slip walls). "
+             "Front Z = x/a against T = t sqrt(2g/a). Error = (Z_gsph - Z_exp)/Z_exp at the data points with "
+             f"{WINDOW[0]:g} <= T <= {WINDOW[1]:g}; target {TARGET:.0%} at the finest resolution. "
+             "Command: `python validation/dambreak2d.py --resolutions 20,40,60`.", ""]
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.8))
+    marks = {"Koshizuka & Oka 1996": "ks", "Martin & Moyce 1952, a = 2.25 in": "bo", "Martin & Moyce 1952, a = 1.125 in": "g^"}
+    for name, arr in data.items():
+        for ax in axes:
+            ax.plot(arr[:, 0], arr[:, 1], marks[name], mfc="none", label=name)
+    table = ["| run | dp | particles | steps | wall (s) | particle-steps | machine | front | largest error KO 1996 | "
+             "largest error MM a = 2.25 in | largest error MM a = 1.125 in | RMS error (all) | best shift dT | RMS at best shift |",
+             "|" + "---|" * 14]
+    finest_default = None
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    summary = {}
+    for k, d in enumerate(runs):
+        info = common.read_run(d)
+        fr = fronts(d)
+        c = colors[k % len(colors)]
+        ls = "-" if info.get("variant", "default") == "default" else "--"
+        axes[0].plot(fr["T"], fr["x_max"], ls, color=c, label=f"gsph {info['label']} (x_max)")
+        axes[1].plot(fr["T_wet"], fr["x_wet"], ls, color=c, label=f"gsph {info['label']} (wet bed)")
+        for defn, (T, Z) in {"x_max": (fr["T"], fr["x_max"]), "x_conn": (fr["T"], fr["x_conn"]),
+                             "x_wet": (fr["T_wet"], fr["x_wet"])}.items():
+            errs, allr, allT, allZ = [], [], [], []
+            for name, arr in data.items():
+                _, e = errors_at(arr[:, 0], arr[:, 1], T, Z, WINDOW)
+                errs.append(f"{100 * e[np.argmax(np.abs(e))]:+.1f} %" if e.size else "-")
+                allr.append(e)
+                sel = (arr[:, 0] >= WINDOW[0]) & (arr[:, 0] <= WINDOW[1])
+                allT.append(arr[sel, 0])
+                allZ.append(arr[sel, 1])
+            allr = np.concatenate(allr)
+            rms = float(np.sqrt(np.mean(allr ** 2)))
+            tref, zref = np.concatenate(allT), np.concatenate(allZ)
+            o = np.argsort(tref)
+            s, rms_s, _ = best_time_shift(tref[o], zref[o], T, Z, WINDOW, max_shift=0.6)
+            summary[(info["label"], defn)] = (rms, float(np.max(np.abs(allr))), s, rms_s)
+            table.append(f"| {info['label']} | a/{info['a_over_dp']} | {info['n_particles']} | {info['steps']} | "
+                         f"{info['wall_s']:.0f} | {info['particle_steps']:.3g} | {info['machine']} ({info['backend'].split(' ')[0]}) | {defn} | "
+                         + " | ".join(errs) + f" | {100 * rms:.1f} % | {s:+.3f} | {100 * rms_s:.1f} % |")
+        if info.get("variant", "default") == "default":
+            finest_default = info["label"]
+    for ax, title in zip(axes, ["front = farthest fluid particle", "front = end of the wet bed (depth >= dp)"]):
+        ax.axvspan(*WINDOW, color="0.93", zorder=0)
+        ax.set_xlim(0, 3.5)
+        ax.set_ylim(1, 4.2)
+        ax.set_xlabel("T = t sqrt(2g/a)")
+        ax.set_ylabel("Z = x / a")
+        ax.set_title(title)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    figdir.mkdir(parents=True, exist_ok=True)
+    fig.savefig(figdir / "dambreak2d_front.png", dpi=110)
+    plt.close(fig)
+    lines += ["![front](validation/dambreak2d_front.png)", "", *table, ""]
+    if finest_default is not None:
+        rms, mx, s, rms_s = summary[(finest_default, "x_max")]
+        verdict = "meets" if mx <= TARGET else "misses"
+        lines += [f"At the finest default run ({finest_default}) the farthest-particle front {verdict} the {TARGET:.0%} "
+                  f"target: largest error {100 * mx:.1f} % (RMS {100 * rms:.1f} %) over the three data sets for "
+                  f"{WINDOW[0]:g} <= T <= {WINDOW[1]:g}. Delaying the computed curve by dT = {-s:.3f} "
+                  f"(t = {-s / TSCALE * 1000:.1f} ms) brings the RMS error to {100 * rms_s:.1f} %.", ""]
+    return "\n".join(lines)
+
+
+import numpy as np  # noqa: E402
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,156 @@
+"""Solitary wave run-up on a 1:19.85 plane beach (Synolakis 1987), 2D: maximum run-up R/d against H/d.
+
+    python validation/solitary_runup.py [--backend cpu] [--H 0.3,0.1] [--dp 0.1] [--out out/validation]
+
+runs cases/solitary_runup.toml (d = 1 m) for each H/d into OUT/solitary_runup/H<H>_dp<dp>/, one
+process for all of them (the kernels compile once), each long enough for the run-up maximum
+(the wave's generation, its travel to the toe at sqrt(g (d + H)), the shoaling over the slope at
+the linear long-wave speed, and the run-up itself). `validation/report.py OUT` compares the
+largest run-up of the two run-up lines (wet at a water thickness of 1 dp and 2 dp) with the
+non-breaking law R/d = 2.831 sqrt(cot beta) (H/d)^1.25, which Synolakis found to hold for
+H/d < 0.818 (cot beta)^(-10/9) (= 0.030 here) and to overpredict breaking waves; the wave
+height is also measured at the toe (the generated H/d).
+--deadline EPOCH: skip the runs that would start too late, and stop the last one (with its
+output flushed) at EPOCH - 10 s: how validation/gpu_session.sh keeps to its wall-time budget.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import common  # noqa: E402
+
+D = 1.0
+COT = 19.85
+X_TOE = 12.0
+G = 9.81
+T_START = 0.2
+
+
+def t_end_for(H: float) -> float:
+    """Simulated time that covers the run-up maximum of a wave of height H (d = 1)."""
+    k = math.sqrt(3.0 * H / (4.0 * D ** 3))
+    c = math.sqrt(G * (D + H))
+    t_gen = 2.0 / (k * c) * (3.8 + H / D)           # Goring's duration of the paddle motion
+    t_slope = 2.0 * math.sqrt(COT * COT * D / G)    # toe -> shoreline at sqrt(g h), h = x / cot
+    return T_START + 0.5 * t_gen + X_TOE / c + t_slope + 6.0
+
+
+def overrides(H: float, dp: float, extra=()):
+    return [f"geometry.0.motion.amplitude={H * D!r}", f"time.t_end={t_end_for(H)!r}", f"sph.dp={dp * D!r}",
+            f"runup_gauges.0.depth_threshold={dp * D!r}", f"runup_gauges.1.depth_threshold={2 * dp * D!r}",
+            *extra]
+
+
+def main(argv=None):
+    p = common.parser(__doc__.splitlines()[0], "out/validation")
+    p.add_argument("--H", default="0.3", help="comma-separated wave heights H/d (default 0.3)")
+    p.add_argument("--dp", type=float, default=0.1, help="particle spacing in units of d (default 0.1)")
+    p.add_argument("--deadline", type=float, default=None, help="Unix time by which every run must have stopped")
+    args = p.parse_args(argv)
+    for H in [float(s) for s in args.H.split(",") if s]:
+        extra = list(args.overrides)
+        if args.deadline is not None:
+            left = args.deadline - 10.0 - time.time()
+            if left < 30.0:
+                print(f"solitary_runup: H/d = {H:g} skipped: {left:.0f} s left before the deadline", flush=True)
+                continue
+            extra.append(f"run.wall_time_limit={left!r}")
+        label = f"H{H:g}_dp{args.dp:g}"
+        out = Path(args.out) / "solitary_runup" / label
+        sim = common.run_case(common.CASES / "solitary_runup.toml", overrides(H, args.dp, extra), args.backend, out,
+                              label, args.quiet, {"H_over_d": H, "dp_over_d": args.dp, "t_target": t_end_for(H)})
+        print(f"solitary_runup: {label} done (t = {sim.t:.3g} s of {t_end_for(H):.3g}): {out}", flush=True)
+    return 0
+
+
+# ------------------------------------------------------------------------------ comparison
+def read_run(d):
+    """(generated H/d at the toe, dict line -> max R/d, t, runup series dict, t_target reached)."""
+    import xarray as xr
+
+    from gsph.analysis.waves import seconds
+
+    with xr.open_dataset(d / "gauges.nc") as g:
+        names = [str(s) for s in g["station_name"].values]
+        eta = {n: np.asarray(g["eta"].values[:, k], float) for k, n in enumerate(names)}
+    with xr.open_dataset(d / "runup.nc") as r:
+        names = [str(s) for s in r["station_name"].values]
+        t = seconds(r["runup"])
+        ru = {n: np.asarray(r["runup"].values[:, k], float) / D for k, n in enumerate(names)}
+    H_toe = float(np.nanmax(eta["G_toe"])) / D
+    return H_toe, {n: float(np.nanmax(v)) for n, v in ru.items()}, t, ru
+
+
+def report(outputs: list[Path], figdir: Path) -> str:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from gsph.analysis.validation import synolakis_breaking, synolakis_runup
+
+    runs = sorted(common.find_runs(outputs, "solitary_runup", "run.json"),
+                  key=lambda d: (common.read_run(d)["dp_over_d"], common.read_run(d)["H_over_d"]))
+    if not runs:
+        return ""
+    hb = synolakis_breaking(COT)
+    lines = ["## Solitary wave run-up on a 1:19.85 beach (Synolakis 1987)", "",
+             "`cases/solitary_runup.toml`: d = 1 m, flat bed 12 d, then the 1:19.85 plane beach; Goring piston; "
+             "artificial viscosity alpha = 0.05, Molteni delta = 0.1, double precision, dynamic no-slip walls. "
+             "R = the largest run-up (shoreline elevation above the still water) of the run-up line wet at a water "
+             "thickness of 1 dp (and of 2 dp); H/d nominal (the paddle's) and as measured at the toe. Synolakis' law "
+             f"R/d = 2.831 sqrt(cot beta) (H/d)^1.25 holds for non-breaking waves, H/d < {hb:.3f} here; above, it "
+             "overpredicts (the waves break). Command: `python validation/solitary_runup.py --H 0.3,0.1`.", ""]
+    table = ["| run | dp/d | particles | simulated (s) | steps | wall (s) | particle-steps | machine | H/d nominal | H/d at toe | "
+             "R/d (1 dp) | R/d (2 dp) | law R/d | (R - law)/law (1 dp) |", "|" + "---|" * 14]
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(12, 4.8))
+    hh = np.logspace(-2.2, np.log10(0.5), 100)
+    ax.loglog(hh, synolakis_runup(hh, COT), "k-", label="2.831 sqrt(cot b) (H/d)^1.25 (non-breaking)")
+    ax.axvline(hb, color="0.5", ls=":", label=f"breaking on run-up, H/d = {hb:.3f}")
+    markers = {}
+    for d in runs:
+        info = common.read_run(d)
+        H_toe, rmax, t, ru = read_run(d)
+        Hn = info["H_over_d"]
+        law = float(synolakis_runup(Hn, COT))
+        reached = info["t_end"] >= info.get("t_target", info["t_end"]) - 1e-6
+        note = "" if reached else f" (stopped at t = {info['t_end']:.3g} s of {info['t_target']:.3g})"
+        table.append(f"| {info['label']}{note} | {info['dp_over_d']:g} | {info['n_particles']} | {info['t_end']:.3g} | "
+                     f"{info['steps']} | {info['wall_s']:.0f} | {info['particle_steps']:.3g} | {info['machine']} | {Hn:g} | "
+                     f"{H_toe:.3f} | {rmax['R_1dp']:.3f} | {rmax['R_2dp']:.3f} | {law:.3f} | {100 * (rmax['R_1dp'] - law) / law:+.0f} % |")
+        key = info["dp_over_d"]
+        if key not in markers:
+            markers[key] = "os^vD"[len(markers) % 5]
+        lbl = f"gsph dp = d/{1 / key:.0f}"
+        ax.loglog([Hn], [rmax["R_1dp"]], markers[key], color="C0", mfc="none",
+                  label=lbl if lbl not in ax.get_legend_handles_labels()[1] else None)
+        ax.loglog([H_toe], [rmax["R_1dp"]], markers[key], color="C1", ms=4,
+                  label=(lbl + ", H at toe") if (lbl + ", H at toe") not in ax.get_legend_handles_labels()[1] else None)
+        ax2.plot(t, ru["R_1dp"], label=f"{info['label']} (1 dp)")
+    ax.set_xlabel("H/d")
+    ax.set_ylabel("R/d")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=7)
+    ax.set_title("maximum run-up")
+    ax2.set_xlabel("t (s)")
+    ax2.set_ylabel("run-up / d")
+    ax2.grid(alpha=0.3)
+    ax2.legend(fontsize=7)
+    ax2.set_title("run-up against time")
+    fig.tight_layout()
+    figdir.mkdir(parents=True, exist_ok=True)
+    fig.savefig(figdir / "solitary_runup.png", dpi=110)
+    plt.close(fig)
+    lines += ["![run-up](validation/solitary_runup.png)", "", *table, ""]
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,177 @@
+"""SPHERIC test 2 (Kleefsman et al. 2005): 3D dam break against a box, heights and pressures.
+
+    python validation/spheric2.py --backend cuda --dp 0.01 [--out out/validation] [--t-end 6]
+
+runs cases/spheric_test2.toml into OUT/spheric2/dpXXX/ (gauges.nc H1-H4, probes.nc P1-P8,
+run.json). The pressure probes are put one dp into the fluid, normal to the box face they
+belong to (a probe on the wall itself reads half a kernel of fluid: dry). The comparison
+(`validation/report.py OUT`): H2 and H4 RMS error over 0-6 s (target <= 0.05 m), P1 onset
+time (first rise through 10 % of the measured impact peak; target within 0.02 s) and the P1
+impact peak (the largest value in 0.3-0.6 s; target within 25 %).
+A CPU smoke test: --dp 0.05 --t-end 0.01.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import common  # noqa: E402
+
+DATA = "spheric_test2_kleefsman2005_dambreak3d_obstacle_exp.csv"
+FACE_X = 0.8245     # P1-P4 on the box face towards the water
+TOP_Z = 0.161       # P5-P8 on the box top
+H_RMS_TARGET = 0.05
+ONSET_TARGET = 0.02
+PEAK_TARGET = 0.25
+PEAK_WINDOW = (0.3, 0.6)
+
+
+def overrides(dp: float, t_end: float, extra=()):
+    out = [f"sph.dp={dp!r}", f"time.t_end={t_end!r}"]
+    for k in range(4):                       # P1-P4: face x = 0.8245, one dp towards +x
+        out.append(f"probes.{k}.x={FACE_X + dp!r}")
+    for k in range(4, 8):                    # P5-P8: top z = 0.161, one dp up
+        out.append(f"probes.{k}.z={TOP_Z + dp!r}")
+    return out + list(extra)
+
+
+def main(argv=None):
+    p = common.parser(__doc__.splitlines()[0], "out/validation")
+    p.add_argument("--dp", type=float, default=0.01, help="particle spacing, m (default 0.01: the H100 run)")
+    p.add_argument("--t-end", type=float, default=6.0, help="simulated time, s (default 6)")
+    p.add_argument("--wall-time-limit", type=float, default=None,
+                   help="stop (with the output flushed) after this many wall-clock seconds")
+    args = p.parse_args(argv)
+    label = f"dp{args.dp:g}"
+    out = Path(args.out) / "spheric2" / label
+    extra = list(args.overrides)
+    if args.wall_time_limit:
+        extra.append(f"run.wall_time_limit={args.wall_time_limit!r}")
+    common.run_case(common.CASES / "spheric_test2.toml", overrides(args.dp, args.t_end, extra), args.backend,
+                    out, label, args.quiet)
+    print(f"spheric2: {label} done: {out}", flush=True)
+    return 0
+
+
+# ------------------------------------------------------------------------------ comparison
+def load_data():
+    from gsph.analysis.validation import read_data_csv
+
+    _, names, arr = read_data_csv(common.data_dir() / DATA)
+    cols = {n.split("_")[0]: arr[:, k] for k, n in enumerate(names)}
+    return cols
+
+
+def metrics(t_h, H, t_p, P, data):
+    """The test's metrics: dict name -> (gsph, experiment or target, error, target, pass)."""
+    from gsph.analysis.validation import onset_time, peak, series_rms
+
+    out = {}
+    t_end = min(float(np.nanmax(t_h)), 6.0)
+    for g in ("H2", "H4"):
+        rms = series_rms(data["t"], data[g], t_h, H[g], (0.0, t_end))
+        out[f"{g} RMS error (0-{t_end:.2g} s)"] = (rms, None, rms, H_RMS_TARGET, rms <= H_RMS_TARGET)
+    p_peak_exp, t_peak_exp = peak(data["t"], data["P1"], PEAK_WINDOW)
+    level = 0.1 * p_peak_exp
+    on_exp = onset_time(data["t"], data["P1"], level)
+    on_sim = onset_time(t_p, P["P1"], level)
+    out[f"P1 onset (first rise through {level:.0f} Pa), s"] = (on_sim, on_exp, on_sim - on_exp, ONSET_TARGET,
+                                                              abs(on_sim - on_exp) <= ONSET_TARGET)
+    p_peak_sim, t_peak_sim = peak(t_p, P["P1"], PEAK_WINDOW)
+    rel = (p_peak_sim - p_peak_exp) / p_peak_exp
+    out[f"P1 peak in {PEAK_WINDOW[0]}-{PEAK_WINDOW[1]} s, Pa"] = (p_peak_sim, p_peak_exp, rel, PEAK_TARGET,
+                                                                 abs(rel) <= PEAK_TARGET)
+    return out
+
+
+def read_run(d):
+    import xarray as xr
+
+    from gsph.analysis.waves import seconds
+
+    with xr.open_dataset(d / "gauges.nc") as g:
+        names = [str(s) for s in g["station_name"].values]
+        swl = float(g["swl"].values)
+        t_h = seconds(g["eta"])
+        H = {n: np.asarray(g["eta"].values[:, k], float) + swl for k, n in enumerate(names)}
+    with xr.open_dataset(d / "probes.nc") as pr:
+        names = [str(s) for s in pr["station_name"].values]
+        t_p = seconds(pr["p"])
+        P = {n: np.asarray(pr["p"].values[:, k], float) for k, n in enumerate(names)}
+    return t_h, H, t_p, P
+
+
+def report(outputs: list[Path], figdir: Path) -> str:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    runs = sorted(common.find_runs(outputs, "spheric2", "run.json"),
+                  key=lambda d: -common.read_run(d)["dp"])
+    if not runs:
+        return ""
+    data = load_data()
+    lines = ["## SPHERIC test 2: 3D dam break against a box (Kleefsman et al. 2005)", "",
+             "`cases/spheric_test2.toml`: tank 3.22 x 1 x 1 m, water column 1.228 x 1 x 0.55 m, box 0.161 x 0.403 x 0.161 m; "
+             "Wendland C2, artificial viscosity alpha = 0.05, Molteni delta = 0.1, c0 = 32.8 m/s, single precision. "
+             "Heights H = eta + 0.55 m from the fluid-fraction gauges (phi = 0.5); pressures are kernel averages one dp "
+             "into the fluid from the box. Command: `python validation/spheric2.py --backend cuda --dp 0.01`.", ""]
+    table = ["| run | dp (m) | particles | simulated (s) | steps | wall (s) | particle-steps | machine | metric | gsph | experiment | error | target | |",
+             "|" + "---|" * 14]
+    finest = runs[-1]
+    for d in runs:
+        info = common.read_run(d)
+        t_h, H, t_p, P = read_run(d)
+        for name, (val, ref, err, target, ok) in metrics(t_h, H, t_p, P, data).items():
+            if ref is None:
+                cells = f"{val:.4f} m | - | {err:.4f} m | <= {target} m"
+            elif "onset" in name:
+                cells = f"{val:.4f} | {ref:.4f} | {err:+.4f} s | +-{target} s"
+            else:
+                cells = f"{val:.0f} | {ref:.0f} | {100 * err:+.1f} % | +-{100 * target:.0f} %"
+            table.append(f"| {info['label']} | {info['dp']:g} | {info['n_particles']} | {info['t_end']:.3g} | {info['steps']} | "
+                         f"{info['wall_s']:.0f} | {info['particle_steps']:.3g} | {info['machine']} | {name} | {cells} | "
+                         f"{'pass' if ok else 'FAIL'} |")
+    t_h, H, t_p, P = read_run(finest)
+    label = common.read_run(finest)["label"]
+    fig, axes = plt.subplots(2, 2, figsize=(12, 6.5), sharex=True)
+    for ax, g in zip(axes.ravel(), ("H1", "H2", "H3", "H4")):
+        ax.plot(data["t"], data[g], "k-", lw=0.8, label="experiment")
+        ax.plot(t_h, H[g], "r-", lw=1.0, label=f"gsph {label}")
+        ax.set_title(g)
+        ax.set_ylabel("water height (m)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    for ax in axes[-1]:
+        ax.set_xlabel("t (s)")
+        ax.set_xlim(0, 6)
+    fig.tight_layout()
+    figdir.mkdir(parents=True, exist_ok=True)
+    fig.savefig(figdir / "spheric2_heights.png", dpi=100)
+    plt.close(fig)
+    fig, axes = plt.subplots(4, 2, figsize=(12, 10), sharex=True)
+    for ax, g in zip(axes.T.ravel(), [f"P{k}" for k in range(1, 9)]):
+        ax.plot(data["t"], data[g], "k-", lw=0.6, label="experiment")
+        ax.plot(t_p, P[g], "r-", lw=0.6, alpha=0.8, label=f"gsph {label}")
+        ax.set_title(g, fontsize=9)
+        ax.set_ylabel("p (Pa)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    for ax in axes[-1]:
+        ax.set_xlabel("t (s)")
+        ax.set_xlim(0, 6)
+    fig.tight_layout()
+    fig.savefig(figdir / "spheric2_pressures.png", dpi=100)
+    plt.close(fig)
+    lines += ["![heights](validation/spheric2_heights.png)", "", "![pressures](validation/spheric2_pressures.png)", "",
+              *table, ""]
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
