@@ -34,6 +34,7 @@ DATA = {
     "Martin & Moyce 1952, a = 1.125 in": "dambreak2d_martin_moyce1952_front_n2eq2_a1.125in_pysph.csv",
 }
 WINDOW = (1.0, 3.0)
+SPEED_WINDOW = (1.5, 3.0)
 TARGET = 0.05
 
 
@@ -104,7 +105,7 @@ def report(outputs: list[Path], figdir: Path) -> str:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from gsph.analysis.validation import best_time_shift, errors_at
+    from gsph.analysis.validation import best_time_shift, errors_at, linear_slope
 
     runs = sorted(common.find_runs(outputs, "dambreak2d", "run.json"),
                   key=lambda d: (common.read_run(d).get("variant", ""), common.read_run(d)["a_over_dp"]))
@@ -170,6 +171,13 @@ def report(outputs: list[Path], figdir: Path) -> str:
     fig.savefig(figdir / "dambreak2d_front.png", dpi=110)
     plt.close(fig)
     lines += ["![front](validation/dambreak2d_front.png)", "", *table, ""]
+    # front speed: a time offset (the experiments' gate or diaphragm release) leaves it unchanged
+    speed = [f"| data: {name} | " + f"{linear_slope(arr[:, 0], arr[:, 1], SPEED_WINDOW):.3f} |" for name, arr in data.items()]
+    for d in runs:
+        fr = fronts(d)
+        speed.append(f"| gsph {common.read_run(d)['label']} (x_max) | {linear_slope(fr['T'], fr['x_max'], SPEED_WINDOW):.3f} |")
+    lines += [f"Front speed dZ/dT, least-squares slope over {SPEED_WINDOW[0]:g} <= T <= {SPEED_WINDOW[1]:g}:", "",
+              "| front | dZ/dT |", "|---|---|", *speed, ""]
     if finest_default is not None:
         rms, mx, s, rms_s = summary[(finest_default, "x_max")]
         verdict = "meets" if mx <= TARGET else "misses"
