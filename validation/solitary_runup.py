@@ -39,7 +39,9 @@ def t_end_for(H: float) -> float:
     c = math.sqrt(G * (D + H))
     t_gen = 2.0 / (k * c) * (3.8 + H / D)           # Goring's duration of the paddle motion
     t_slope = 2.0 * math.sqrt(COT * COT * D / G)    # toe -> shoreline at sqrt(g h), h = x / cot
-    return T_START + 0.5 * t_gen + X_TOE / c + t_slope + 6.0
+    # a CPU run at H/d = 0.3 (dp = d/10) reached its largest run-up 9 s after the crest passed
+    # the toe, 0.72 t_slope: higher waves are faster; then the crest's half-duration to spare
+    return T_START + 0.5 * t_gen + X_TOE / c + t_slope * (1.0 - H / D) + 3.0 + 0.25 * t_gen
 
 
 def overrides(H: float, dp: float, extra=()):
@@ -109,7 +111,7 @@ def report(outputs: list[Path], figdir: Path) -> str:
              f"R/d = 2.831 sqrt(cot beta) (H/d)^1.25 holds for non-breaking waves, H/d < {hb:.3f} here; above, it "
              "overpredicts (the waves break). Command: `python validation/solitary_runup.py --H 0.3,0.1`.", ""]
     table = ["| run | dp/d | particles | simulated (s) | steps | wall (s) | particle-steps | machine | H/d nominal | H/d at toe | "
-             "R/d (1 dp) | R/d (2 dp) | law R/d | (R - law)/law (1 dp) |", "|" + "---|" * 14]
+             "R/d (1 dp) | R/d (2 dp) | R/d at rest (1 dp) | law R/d | (R - law)/law (1 dp) |", "|" + "---|" * 15]
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(12, 4.8))
     hh = np.logspace(-2.2, np.log10(0.5), 100)
     ax.loglog(hh, synolakis_runup(hh, COT), "k-", label="2.831 sqrt(cot b) (H/d)^1.25 (non-breaking)")
@@ -119,12 +121,14 @@ def report(outputs: list[Path], figdir: Path) -> str:
         info = common.read_run(d)
         H_toe, rmax, t, ru = read_run(d)
         Hn = info["H_over_d"]
+        rest = float(np.nanmedian(ru["R_1dp"][t < X_TOE / math.sqrt(G * D)]))   # before the wave arrives
         law = float(synolakis_runup(Hn, COT))
         reached = info["t_end"] >= info.get("t_target", info["t_end"]) - 1e-6
         note = "" if reached else f" (stopped at t = {info['t_end']:.3g} s of {info['t_target']:.3g})"
         table.append(f"| {info['label']}{note} | {info['dp_over_d']:g} | {info['n_particles']} | {info['t_end']:.3g} | "
                      f"{info['steps']} | {info['wall_s']:.0f} | {info['particle_steps']:.3g} | {info['machine']} | {Hn:g} | "
-                     f"{H_toe:.3f} | {rmax['R_1dp']:.3f} | {rmax['R_2dp']:.3f} | {law:.3f} | {100 * (rmax['R_1dp'] - law) / law:+.0f} % |")
+                     f"{H_toe:.3f} | {rmax['R_1dp']:.3f} | {rmax['R_2dp']:.3f} | {rest:.3f} | {law:.3f} | "
+                     f"{100 * (rmax['R_1dp'] - law) / law:+.0f} % |")
         key = info["dp_over_d"]
         if key not in markers:
             markers[key] = "os^vD"[len(markers) % 5]
@@ -148,7 +152,11 @@ def report(outputs: list[Path], figdir: Path) -> str:
     figdir.mkdir(parents=True, exist_ok=True)
     fig.savefig(figdir / "solitary_runup.png", dpi=110)
     plt.close(fig)
-    lines += ["![run-up](validation/solitary_runup.png)", "", *table, ""]
+    lines += ["![run-up](validation/solitary_runup.png)", "", *table, "",
+              "R/d at rest: what the run-up line reads on the still water before the wave arrives (the bias of the "
+              "wet-column threshold at this dp). At dp = d/10 the wave loses height on its way (see H/d at the toe) and "
+              "the thin run-up tongue is thinner than the threshold, so the coarse CPU run underestimates R; the GPU "
+              "sweep (validation/gpu_session.sh) is the comparison.", ""]
     return "\n".join(lines)
 
 
