@@ -546,10 +546,13 @@ class Case(_Model):
     def bounds(self) -> tuple[list[float], list[float]]:
         """The box gauges and probes must lie in: domain lo/hi, else the tank, else the fluid."""
         d = self.domain.dim
-        lo = [min(f.lo[a] for f in self.fluid) for a in range(d)]
-        hi = [max(f.hi[a] for f in self.fluid) for a in range(d)]
         if self.tank is not None:
             lo, hi = list(self.tank.lo), list(self.tank.hi)
+        elif self.fluid:
+            lo = [min(f.lo[a] for f in self.fluid) for a in range(d)]
+            hi = [max(f.hi[a] for f in self.fluid) for a in range(d)]
+        else:  # fluid from [[geometry]] only: domain.lo/hi below (or the scene's extent)
+            lo, hi = [-math.inf] * d, [math.inf] * d
         if self.domain.lo is not None:
             lo = list(self.domain.lo)
         if self.domain.hi is not None:

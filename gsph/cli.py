@@ -1,4 +1,5 @@
-"""`gsph CASE.toml` (= `gsph run CASE.toml`), `gsph validate`, `gsph schema`, `gsph info`.
+"""`gsph CASE.toml` (= `gsph run CASE.toml`), `gsph validate`, `gsph schema`, `gsph info`, `gsph plot`,
+`gsph sweep` (gsph.sweep).
 
 Exit codes: 0 done, 2 bad input (nothing compiled or written), 3 the run became unstable (the
 last good state was saved), 85 checkpointed but not finished (SIGTERM, SIGUSR1 or the wall-time
@@ -13,7 +14,7 @@ import sys
 
 from .case import CaseError, json_schema, load_case, reference_markdown, resolved_toml
 
-COMMANDS = ("run", "validate", "schema", "info", "plot")
+COMMANDS = ("run", "validate", "schema", "info", "plot", "sweep")
 
 
 def _case_args(p):
@@ -44,6 +45,9 @@ def parser() -> argparse.ArgumentParser:
     from .analysis.plot import add_parser as _plot_parser
 
     _plot_parser(sub)
+    from .sweep.cli import add_parser as _sweep_parser
+
+    _sweep_parser(sub)
     return ap
 
 
@@ -64,6 +68,10 @@ def main(argv=None) -> int:
         from .analysis.plot import main as plot_main
 
         return plot_main(args)
+    if args.command == "sweep":
+        from .sweep.cli import main as sweep_main
+
+        return sweep_main(args)
     # Under mpirun/srun (several ranks), rank 0 reads and validates the case and broadcasts it:
     # a bad case gives its messages once, before any GPU or decomposition work.
     comm = None

@@ -1,5 +1,6 @@
 """Periodic channel flows of the model tests: plates of boundary particles (solids), periodic
-along x, laminar viscosity; and the series solutions of Morris, Fox & Zhu (1997)."""
+along x, laminar viscosity; the series solutions of Morris, Fox & Zhu (1997) live in
+gsph.sweep.exact (the sweep references use them too)."""
 
 import math
 
@@ -8,6 +9,7 @@ import numpy as np
 from gsph.backend import CPU
 from gsph.case import case_from_dict
 from gsph.simulation import Simulation
+from gsph.sweep.exact import couette, film, poiseuille  # noqa: F401  (the tests import them from here)
 
 
 def channel_case(n=20, width=1e-3, cells=4, gravity=(1e-4, 0.0), nu=1e-6, c0=0.01, t_end=1.0,
@@ -37,28 +39,6 @@ def channel_case(n=20, width=1e-3, cells=4, gravity=(1e-4, 0.0), nu=1e-6, c0=0.0
                     "gravity": list(gravity), **(physics or {})},
     }
     return case_from_dict(data)
-
-
-def poiseuille(y, t, F, nu, L, terms=200):
-    """Start-up of plane Poiseuille flow driven by a body force F between plates at 0 and L."""
-    u = F / (2 * nu) * y * (L - y)
-    for k in range(terms):
-        m = 2 * k + 1
-        u -= 4 * F * L**2 / (nu * math.pi**3 * m**3) * np.sin(math.pi * y * m / L) * math.exp(-(m * math.pi) ** 2 * nu * t / L**2)
-    return u
-
-
-def couette(y, t, U, nu, L, terms=200):
-    """Start-up of plane Couette flow: the plate at L moves at U from t = 0."""
-    u = U * y / L
-    for n in range(1, terms + 1):
-        u += 2 * U / (n * math.pi) * (-1) ** n * np.sin(n * math.pi * y / L) * math.exp(-nu * (n * math.pi) ** 2 * t / L**2)
-    return u
-
-
-def film(y, g_along, nu, H):
-    """Steady laminar film of depth H down a slope: u = g sin(theta) / nu (H y - y^2 / 2)."""
-    return g_along / nu * (H * y - y * y / 2)
 
 
 def run_profiles(case, times, setup=None, backend=None):
