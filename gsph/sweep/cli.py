@@ -31,6 +31,7 @@ def add_parser(sub):
                         "the table is written once every combination has its record")
     p.add_argument("--array", action="store_true", help="take the combination from $SLURM_ARRAY_TASK_ID")
     p.add_argument("--collect", action="store_true", help="run nothing: write the table and plots from the records under --out")
+    p.add_argument("--reevaluate", action="store_true", help="with --collect: compute the reference's errors again from the runs' output")
     p.add_argument("--count", action="store_true", help="print the number of combinations and exit (for sbatch --array=0-(N-1))")
     p.add_argument("--list", action="store_true", help="print the combinations (index and overrides) and exit")
     p.add_argument("--in-process", action="store_true",
@@ -90,7 +91,7 @@ def main(args) -> int:
     from .runner import collect, read_record, run_one, run_serial
 
     if args.collect:
-        paths = collect(plan, out, ref)
+        paths = collect(plan, out, ref, reevaluate=args.reevaluate)
         print(f"gsph sweep: table {paths['netcdf']} and {paths['csv']}")
         return 0
     if index is not None:

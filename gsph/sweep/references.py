@@ -299,29 +299,40 @@ def up_crossings(t, y):
 
 
 def oscillation(t, y):
-    """(period from the zero up-crossings, mean ratio of successive peak heights) of a decaying
-    oscillation about zero."""
+    """(period, ratio of successive crests) of a decaying oscillation: a least-squares fit of
+    y = a exp(-lam t) cos(omega t + phi) + c (c takes up a gauge's offset), started from the
+    zero up-crossings."""
+    from scipy.optimize import curve_fit
+
     ok = np.isfinite(y)
     t, y = t[ok], y[ok]
-    zc = up_crossings(t, y)
+    zc = up_crossings(t, y - np.mean(y))
     if len(zc) < 2:
         raise ValueError(f"fewer than two zero up-crossings in {t[-1] - t[0]:.3g} s: the run is too short for a period")
-    T = float((zc[-1] - zc[0]) / (len(zc) - 1))
-    pt, py = peaks(t, y)
-    keep = py > 0
-    pt, py = pt[keep], py[keep]
-    # one peak per period: the largest between successive up-crossings
-    per = []
-    for a, b in zip(zc[:-1], zc[1:]):
-        sel = (pt > a) & (pt < b)
-        if sel.any():
-            per.append(py[sel].max())
-    ratio = float(np.exp(np.mean(np.diff(np.log(per))))) if len(per) >= 2 else math.nan
-    return T, ratio
+    T0 = float((zc[-1] - zc[0]) / (len(zc) - 1))
+
+    def model(tt, a, lam, om, ph, c):
+        return a * np.exp(-lam * tt) * np.cos(om * tt + ph) + c
+
+    a0 = 0.5 * (np.max(y) - np.min(y))
+    best = None
+    for ph in (0.0, 0.5 * math.pi, math.pi, 1.5 * math.pi):
+        try:
+            p, _ = curve_fit(model, t, y, p0=(a0, 0.1, 2 * math.pi / T0, ph, float(np.mean(y))), maxfev=20000)
+        except RuntimeError:
+            continue
+        res = float(np.sum((model(t, *p) - y) ** 2))
+        if p[2] > 0 and (best is None or res < best[0]):
+            best = (res, p)
+    if best is None:
+        raise ValueError("the damped-sine fit did not converge")
+    _, (a, lam, om, ph, c) = best
+    T = 2 * math.pi / om
+    return float(T), float(math.exp(-lam * T))
 
 
 @_register("standing_wave", "First sloshing mode of a rectangular tank (a standing wave of wavelength 2L, started "
-           "from a tilted surface): period of (eta_left - eta_right)/2 at gauges 'left' and 'right' near the walls "
+           "from a tilted surface): period (damped-sine fit) of (eta_left - eta_right)/2 at gauges 'left' and 'right' near the walls "
            "against linear theory omega^2 = g k tanh(k h), k = pi / L; amplitude decay per period",
            "standingwave2d",
            {"error": "relative period error against linear theory",

@@ -184,14 +184,25 @@ def failed_record(plan, index, out_root, reference, message) -> dict:
     return rec
 
 
-def collect(plan: Plan, out_root, reference, plots: bool = True) -> dict[str, Path]:
+def collect(plan: Plan, out_root, reference, plots: bool = True, reevaluate: bool = False) -> dict[str, Path]:
     """The table (sweep.nc, sweep.csv) and plots of every run recorded under out_root; runs
-    without a record (array tasks not finished) are rows with status 'missing'."""
+    without a record (array tasks not finished) are rows with status 'missing'. `reevaluate`:
+    compute the reference's metrics again from the runs' output (a reference added or fixed
+    after the runs)."""
     from .table import write_table
 
     records = []
     for i in range(len(plan)):
         rec = read_record(out_root, i)
+        if rec is not None and reevaluate and reference and rec["status"] in ("ok", "no_reference"):
+            from .references import evaluate
+
+            try:
+                rec["metrics"], rec["status"], rec["message"] = evaluate(reference, run_dir(out_root, i), plan.cases[i]), "ok", ""
+            except Exception as exc:
+                rec["metrics"], rec["status"], rec["message"] = {}, "no_reference", f"reference {reference!r}: {exc}"
+            rec["reference"] = reference
+            (run_dir(out_root, i) / RECORD).write_text(json.dumps(rec, indent=1, default=float) + "\n")
         if rec is None:
             case = plan.cases[i]
             rec = {"index": i, "run_dir": run_dir(out_root, i).name, "overrides": plan.overrides(i),
