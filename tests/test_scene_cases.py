@@ -18,6 +18,7 @@ COARSE = {
     "dambreak_gate": 0.05, "dambreak_objects": 0.04, "openchannel": 0.1,
     "solitarywave": 0.05, "solitarywave2d": 0.05, "testtopo": 0.4,
     "wavetank": 0.05, "wavetank2d": 0.05,
+    "poiseuille2d": 0.0001, "spheric2": 0.1, "standingwave2d": 0.04, "wavemaker2d": 0.05,
 }
 CASES = sorted(p.stem for p in (ROOT / "cases").glob("*.toml"))
 GPUSPH = ("dambreak3d", "dambreak_gate", "dambreak_objects", "openchannel", "solitarywave", "testtopo", "wavetank")
