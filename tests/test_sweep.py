@@ -3,6 +3,7 @@ tank (sweep.nc opens with xarray and passes the CF checker, sweep.csv), the arra
 and each built-in reference on synthetic output where its error is known."""
 
 import csv
+import json
 import math
 from pathlib import Path
 
@@ -247,3 +248,28 @@ def test_wavemaker_reference_on_linear_waves(tmp_path):
 def test_unknown_reference_is_refused(tank, capsys):
     assert main(["sweep", str(tank), "--vary", "sph.dp=0.04", "--reference", "nosuch"]) == 2
     assert "--reference 'nosuch': unknown; allowed: auto, none, dambreak2d_front" in capsys.readouterr().err
+
+
+def test_observed_order_and_the_report_of_a_sweep(tmp_path):
+    from gsph.sweep.report import build, observed_order
+
+    dp = [0.04, 0.02, 0.0125]
+    p, lim = observed_order(dp, [1 + 3 * d * d for d in dp])
+    assert p == pytest.approx(2.0, abs=1e-6) and lim == pytest.approx(1.0, abs=1e-9)
+    assert observed_order(dp, [1.0, 0.5, 0.7]) is None          # not monotone
+    assert observed_order(dp, [0.06, 0.08, 0.1]) == "none"      # growing: no convergence
+    # a report from two hand-made records of a precision sweep
+    sw = tmp_path / "sweeps" / "tank_precision"
+    for i, (prec, t, e) in enumerate([("double", 2.0, 0.010), ("single", 1.5, 0.011)]):
+        (sw / f"run_{i:03d}").mkdir(parents=True)
+        rec = {"index": i, "settings": {"physics.precision": prec}, "status": "ok", "compute_s": t,
+               "n_particles": 100, "steps": 10, "particle_steps_per_s": 1000 / t, "card": "cpu (test)",
+               "metrics": {"error": e}}
+        (sw / f"run_{i:03d}" / "sweep_run.json").write_text(json.dumps(rec))
+    (sw / "sweep_command.json").write_text(json.dumps({"case": "t.toml", "vary": ["physics.precision=double,single"],
+                                                       "set": [], "reference": "hydrostatic"}))
+    text = build(tmp_path / "sweeps", tmp_path / "doc" / "accuracy.md", tmp_path / "doc" / "accuracy")
+    assert "| tank_precision | - | single | 0.75 | 0.01 | 0.011 | +0.001 | ok |" in text
+    assert "single takes 0.75-0.75 x the time of double" in text
+    assert (tmp_path / "doc" / "accuracy" / "tank_precision.png").is_file()
+    assert "mDBC" in text and "gsph sweep cases/spheric2.toml" in text

@@ -137,7 +137,8 @@ def front_error(T_sim, Z_sim, T_exp, Z_exp, window=FRONT_WINDOW) -> float:
            {"error": "RMS relative error of the front against Koshizuka & Oka (1996)",
             "mm225": "RMS relative error against Martin & Moyce (1952), a = 2.25 in",
             "mm1125": "RMS relative error against Martin & Moyce (1952), a = 1.125 in",
-            "nearest": "RMS relative error against the nearest experiment at each point"})
+            "nearest": "RMS relative error against the nearest experiment at each point",
+            "z_T2": "front position Z = x/a at T = 2 (a value: its self-convergence in dp)"})
 def dambreak2d_front(run_dir, case):
     from ..analysis import front_position
 
@@ -167,6 +168,7 @@ def dambreak2d_front(run_dir, case):
         ze = np.array([np.interp(tt, d[:, 0], d[:, 1]) for d in curves.values() if d[0, 0] <= tt <= d[-1, 0]])
         errs.append(np.min(np.abs(z - ze) / ze))
     out["nearest"] = float(np.sqrt(np.mean(np.square(errs)))) if errs else math.nan
+    out["z_T2"] = float(np.interp(2.0, T, Z)) if T[-1] >= 2.0 else math.nan
     return out
 
 
