@@ -273,3 +273,7 @@ def test_observed_order_and_the_report_of_a_sweep(tmp_path):
     assert "single takes 0.75-0.75 x the time of double" in text
     assert (tmp_path / "doc" / "accuracy" / "tank_precision.png").is_file()
     assert "mDBC" in text and "gsph sweep cases/spheric2.toml" in text
+    from gsph.sweep.report import boundary_models, schema_has_mdbc
+
+    assert "dynamic" in boundary_models()  # the slot reads the schema itself
+    assert ("SLOT (filled automatically)" in text) == (not schema_has_mdbc())

@@ -127,11 +127,19 @@ def _other_text(other):
     return ", ".join(f"{k} = {json.loads(v)}" for k, v in other) or "-"
 
 
-def schema_has_mdbc() -> bool:
+def boundary_models() -> list[str]:
+    """The values physics.boundary allows, read from the case schema."""
     from ..case import json_schema
 
-    text = json.dumps(json_schema().get("$defs", {}).get("Physics", {}).get("properties", {}).get("boundary", {}))
-    return '"mdbc"' in text
+    prop = json_schema().get("$defs", {}).get("Physics", {}).get("properties", {}).get("boundary", {})
+    out = list(prop.get("enum", []))
+    for alt in prop.get("anyOf", []) + prop.get("oneOf", []):
+        out += alt.get("enum", []) + ([alt["const"]] if "const" in alt else [])
+    return out
+
+
+def schema_has_mdbc() -> bool:
+    return "mdbc" in boundary_models()
 
 
 def build(root: Path, doc: Path, figdir: Path) -> str:
