@@ -42,12 +42,21 @@ def plot_error_cost(records, out: Path, reference=None, cost_key="compute_s", ti
         return None
     plt = _mpl()
     front = pareto(np.where(ok, cost, np.nan), np.where(ok, err, np.nan))
-    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    fig, ax = plt.subplots(figsize=(8.0, 4.8))
     ax.scatter(cost[ok & ~front], err[ok & ~front], c="0.55", s=28, label="runs")
     o = np.argsort(cost[front])
     ax.plot(cost[front][o], err[front][o], "o-", c="C3", ms=7, label="Pareto front")
+    # the front's runs by their settings, the others by their run index (the table's rows)
+    rank = {i: k for k, i in enumerate(np.nonzero(front)[0][np.argsort(cost[front])])}
     for i in np.nonzero(ok)[0]:
-        ax.annotate(label(records[i]), (cost[i], err[i]), fontsize=6.5, xytext=(3, 3), textcoords="offset points")
+        text = label(records[i]) if front[i] else str(records[i].get("index", i))
+        dy = 3 - 10 * (rank[i] % 2) if front[i] else 3   # neighbours on the front alternate above/below
+        ax.annotate(text, (cost[i], err[i]), fontsize=6.5, xytext=(4, dy), textcoords="offset points",
+                    color="C3" if front[i] else "0.3")
+    from matplotlib.ticker import NullFormatter
+
+    ax.xaxis.set_minor_formatter(NullFormatter())
+    ax.yaxis.set_minor_formatter(NullFormatter())
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel({"compute_s": "compute wall time (s, first step left out)",

@@ -179,6 +179,24 @@ def build(root: Path, doc: Path, figdir: Path) -> str:
         if png is not None:
             L += ["", f"![{s['name']}](accuracy/{png.name})"]
         L.append("")
+    # ---------------------------------------------------------------- per reference
+    by_ref = {}
+    for s in sweeps:
+        by_ref.setdefault(s["command"].get("reference"), []).append(s)
+    L += ["## Error against cost per reference (all its sweeps)", ""]
+    for ref, ss in by_ref.items():
+        if not ref:
+            continue
+        recs = [dict(r, index=f"{s['name'].split('_', 1)[-1]}:{r['index']}",
+                     settings={"sweep": s["name"].split("_", 1)[-1], **r["settings"]}) for s in ss for r in s["records"]]
+        front = pareto([r.get("compute_s", math.nan) for r in recs], [_err(r) for r in recs])
+        png = plot_error_cost(recs, figdir / f"reference_{ref}.png", ref, title=f"{ref}: every run")
+        best = [f"{label(r)} ({_f(r.get('compute_s'), '{:.1f}')} s, error {_f(_err(r), '{:.3g}')})"
+                for r, fr in sorted(zip(recs, front), key=lambda x: x[0].get("compute_s", 0)) if fr]
+        L += [f"### {ref}", "", "Pareto front (cheapest first): " + ("; ".join(best) or "-") + "."]
+        if png is not None:
+            L += ["", f"![{ref}](accuracy/{png.name})"]
+        L.append("")
     # ---------------------------------------------------------------- analyses
     findings = {}
     L += ["## Convergence in dp", "",
