@@ -258,6 +258,7 @@ def test_observed_order_and_the_report_of_a_sweep(tmp_path):
     assert p == pytest.approx(2.0, abs=1e-6) and lim == pytest.approx(1.0, abs=1e-9)
     assert observed_order(dp, [1.0, 0.5, 0.7]) is None          # not monotone
     assert observed_order(dp, [0.06, 0.08, 0.1]) == "none"      # growing: no convergence
+    assert observed_order(dp[:2], [0.06, 0.03]) == "few"
     # a report from two hand-made records of a precision sweep
     sw = tmp_path / "sweeps" / "tank_precision"
     for i, (prec, t, e) in enumerate([("double", 2.0, 0.010), ("single", 1.5, 0.011)]):

@@ -71,7 +71,9 @@ def observed_order(dp, values):
     dp, v = np.asarray(dp, float), np.asarray(values, float)
     o = np.argsort(dp)[::-1]
     dp, v = dp[o], v[o]
-    if len(dp) < 3 or not np.all(np.isfinite(v[:3])):
+    if len(dp) < 3:
+        return "few"
+    if not np.all(np.isfinite(v[:3])):
         return None
     (h1, h2, h3), (f1, f2, f3) = dp[:3], v[:3]
     d1, d2 = f1 - f2, f2 - f3
@@ -97,10 +99,14 @@ def observed_order(dp, values):
 
 
 def _order_text(oo):
+    if oo == "few":
+        return "needs 3 dp | -"
     if oo is None:
         return "not monotone | -"
     if oo == "none":
         return "no convergence yet (p < 0.05) | -"
+    if oo[0] < 0.5:
+        return f"{oo[0]:.2f} | ({oo[1]:.4g}: p < 0.5, an extrapolation far beyond the data)"
     return f"{oo[0]:.2f} | {oo[1]:.4g}"
 
 
@@ -290,6 +296,28 @@ def _mdbc(sweeps):
 
 def _recommend(findings, sweeps):
     L = ["## Recommendations (from the numbers above)", ""]
+    by_ref = {}
+    for s in sweeps:
+        for r in s["records"]:
+            if math.isfinite(_err(r)) and math.isfinite(r.get("compute_s", math.nan)):
+                by_ref.setdefault(s["command"].get("reference"), []).append((s["name"], r))
+    for ref, rs in by_ref.items():
+        best = min(_err(r) for _, r in rs)
+        ok = [(n, r) for n, r in rs if _err(r) <= 1.1 * best]
+        n, r = min(ok, key=lambda x: x[1]["compute_s"])
+        L.append(f"- {ref}: the cheapest run within 10 % of the lowest error ({best:.3g}) is {n}: {label(r)} "
+                 f"({r['compute_s']:.1f} s, {r.get('n_particles', '?')} particles, error {_err(r):.3g}).")
+    for key, what in (("physics.diffusion", "density diffusion"), ("physics.boundary", "boundary model"),
+                      ("sph.h_over_dp", "h/dp")):
+        for s in sweeps:
+            if key not in s["varied"]:
+                continue
+            rs = [r for r in s["records"] if math.isfinite(_err(r))]
+            if len(rs) > 1:
+                b = min(rs, key=_err)
+                others = ", ".join("{} {:.3g}".format(r["settings"][key], _err(r)) for r in rs if r is not b)
+                L.append(f"- {what} on {s['name']}: lowest error with {key} = {b['settings'][key]} ({_err(b):.3g}; "
+                         f"the others {others}).")
     prec = [f for f in findings.get("physics.precision", []) if math.isfinite(f[3])]
     if prec:
         crs = [f[3] for f in prec]
@@ -300,7 +328,10 @@ def _recommend(findings, sweeps):
                  "long still-water runs and very long domains (the stability-envelope tests measure those).")
     dpf = findings.get("dp", [])
     for name, other, dps, vals, oo in dpf:
-        if oo is None or oo == "none":
+        if oo == "few":
+            L.append(f"- {name} ({_other_text(other)}): two resolutions only (dp = {', '.join(f'{d:.4g}' for d in dps)}): "
+                     f"error {', '.join(_f(v, '{:.3g}') for v in vals)}, slope {slope(dps, vals):.2f}.")
+        elif oo is None or oo == "none":
             what = "not monotone" if oo is None else "still growing or flat (no order >= 0.05)"
             L.append(f"- {name} ({_other_text(other)}): the error against the reference is {what} over dp = "
                      f"{', '.join(f'{d:.4g}' for d in dps)}: {', '.join(_f(v, '{:.3g}') for v in vals)}; "
@@ -321,7 +352,10 @@ def _recommend(findings, sweeps):
     for name, other, val, cr, eb, er, st in hh:
         L.append(f"- h/dp = {val} against 1.3 ({name}): cost x{_f(cr, '{:.2f}')}, error {_f(eb, '{:.3g}')} -> "
                  f"{_f(er, '{:.3g}')} ({st}).")
-    L.append("")
+    L += ["", "Caveats: the dam-break front measures the speed of the surge, not the pressure; a model that lowers "
+          "the front error (less wall friction, less dissipation) must also pass the hydrostatic and impact-pressure "
+          "rows before it becomes a default. CPU cost ratios come from a shared 2-core machine (noise of ~20 %); "
+          "the GPU ratios are in benchmarks/RESULTS.md.", ""]
     return L
 
 
@@ -329,8 +363,18 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m gsph.sweep.report", description=__doc__.splitlines()[0])
     ap.add_argument("sweeps", nargs="?", default=str(ROOT / "out" / "accuracy"), help="directory of the sweep directories")
     ap.add_argument("--doc", default=str(ROOT / "docs" / "accuracy.md"), help="the Markdown page to write")
+    ap.add_argument("--reevaluate", action="store_true",
+                    help="first compute every sweep's reference errors again from its runs' output and rewrite its table")
     a = ap.parse_args(argv)
     doc = Path(a.doc)
+    if a.reevaluate:
+        from .runner import collect
+        from .spec import plan
+
+        for d in sorted(p for p in Path(a.sweeps).iterdir() if (p / "sweep_command.json").is_file()):
+            cmd = json.loads((d / "sweep_command.json").read_text())
+            collect(plan(cmd["case"], cmd["vary"], cmd["set"]), d, cmd["reference"], reevaluate=True)
+            print(f"re-evaluated {d}")
     build(Path(a.sweeps).resolve(), doc, doc.parent / "accuracy")
     print(f"wrote {doc}")
     return 0
