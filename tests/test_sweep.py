@@ -214,7 +214,7 @@ def test_standing_wave_reference_on_a_damped_cosine(tmp_path):
 
 
 def test_spheric2_reference_reads_h1_to_h4_from_the_data(tmp_path):
-    case = load_case(ROOT / "cases" / "spheric2.toml")
+    case = load_case(ROOT / "cases" / "spheric_test2.toml")
     header, d = R.read_csv(R.SPHERIC_FILE)
     assert header[9:] == ["H1_m_x0.496", "H2_m_x0.992", "H3_m_x1.488", "H4_m_x2.638"]
     t = np.arange(0.0, 6.0, 0.01)
