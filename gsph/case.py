@@ -51,6 +51,7 @@ class Domain(_Model):
     hi: Vector | None = Field(None, description="Upper corner of the computational domain, m. Default: the tank and its walls plus a margin (2 tank heights above an open top).")
     swl: float | None = Field(None, description="Still-water level (the reference datum of eta in the output), height on the vertical axis, m. Default: the top of the highest fluid box.")
     periodic: list[Literal["x", "y"]] = Field(default_factory=list, description="Periodic axes: a particle leaving the domain through one face re-enters through the opposite one, and neighbours are found across it. Needs domain.lo and domain.hi, no tank walls across a periodic axis (use solids as plates), and a domain at least 3 cells (about 7 h) long along it.")
+    lost_particles: Literal["remove", "stop"] = Field("remove", description="Fluid particles that leave the domain box (or fall below it): 'remove' takes them out of the run (compacted out of the particle arrays, on every backend and rank) and counts them in the log, the end summary and the output (lost_particles in the particle files); 'stop' stops the run with a diagnosis and the checkpoint of the last good state. Wall particles outside the box and non-finite values always stop the run.")
 
 
 class Tank(_Model):

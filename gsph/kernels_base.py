@@ -5,10 +5,22 @@ from __future__ import annotations
 
 import numpy as np
 
+from collections import namedtuple
+
 from . import pairs
 from .model_passes import ModelPasses
 from .state import ARRAYS, ParticleState
 from .physics.updates import make_updates
+
+
+# The answer of the health-check reduction (one copy from the device): max |a|^2 and |v|^2 and
+# max |rho/rho0 - 1| over the fluid, the index of the first bad particle (-1: none) and its
+# problem code, and how many fluid particles left the domain box (pairs.PROBLEM_LOST).
+Stats = namedtuple("Stats", "a2 v2 drho bad problem lost")
+
+# The per-particle work arrays of a Workspace besides its two ParticleStates (the removal of
+# lost particles shortens them all; a backend adds its own in PARTICLE_WORK)
+PARTICLE_WORK = ("posm_p", "velr_p", "acc_p", "cellid", "aux", "rho_buf", "lost_code")
 
 
 class Workspace:
@@ -35,6 +47,7 @@ class KernelsBase:
         self.launch_correct = b.launcher(correct)
         self.launch_correct_symplectic = b.launcher(correct_symplectic)
         self.stats_fn = pairs.make_particle_stats(phys, exact)
+        self.launch_lost = b.launcher(pairs.make_lost_code(phys, exact))
         self.models = ModelPasses(b, phys, fast)  # the model menu's extra passes (gsph.model_passes)
         self.compiled = ["forces", "cells", "predict", "correct", "correct_symplectic", "stats"] + self.models.compiled
 
@@ -50,6 +63,8 @@ class KernelsBase:
         ws.velr_p = b.empty(state.velr.shape, self.F)
         ws.acc_p = b.empty(state.acc.shape, self.F)
         ws.cellid = b.empty((ws.n,), np.uint32)
+        ws.lost_code = b.zeros((ws.n,), np.uint32)
+        ws.no_mask = b.zeros((1,), np.uint8)
         ws.grid = grid
         ws.gridf = b.to_device(grid.gridf.astype(self.F))
         ws.gridn = b.to_device(grid.gridn.astype(np.uint32))
@@ -62,6 +77,36 @@ class KernelsBase:
 
     def _init_workspace(self, ws):
         pass
+
+    particle_work = PARTICLE_WORK
+
+    # removal of lost particles ------------------------------------------------------------
+    def lost_rows(self, ws, ops, posm=None, velr=None, acc=None, mask=None):
+        """(rows to keep, lost rows, n_keep, n_lost): lost = fluid outside the domain box (with
+        a mask: only rows with mask != 0). Index arrays on the backend (ops: gsph.decomp.ops.Ops)."""
+        s = ws.state
+        n = ws.n
+        self.launch_lost(n, s.posm if posm is None else posm, s.velr if velr is None else velr,
+                         s.acc if acc is None else acc, s.kind, ws.gridf, ws.prm,
+                         ws.no_mask if mask is None else mask, np.int32(mask is not None), ws.lost_code)
+        lists, counts = ops.select(ws.lost_code, n, 2)
+        return lists[0], lists[1], int(counts[0]), int(counts[1])
+
+    def compact(self, ws, ops, keep, m: int):
+        """Keep the rows `keep[:m]` of the state (in that order) and shorten every per-particle
+        array to m rows (views of the same buffers). The cell lists are stale afterwards: the
+        caller sorts next. The spare buffers are overwritten."""
+        for k in ARRAYS:
+            ops.gather_into(getattr(ws.state, k), keep, m, getattr(ws.spare, k))
+        ws.swap()
+        for st in (ws.state, ws.spare):
+            for k in ARRAYS:
+                setattr(st, k, getattr(st, k)[:m])
+        for name in self.particle_work:
+            a = getattr(ws, name, None)
+            if a is not None and a.shape[0] == ws.n:
+                setattr(ws, name, a[:m])
+        ws.n = m
 
     def _jit(self, fastmath):
         backend = self.backend

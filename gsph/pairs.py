@@ -485,45 +485,73 @@ def make_cell_of(phys, jit=_plain):
 
 
 # Health-check problems, most telling first: a particle whose own state is broken names the
-# failure better than its neighbours, whose rates it has poisoned.
-PROBLEM_STATE, PROBLEM_OUTSIDE, PROBLEM_RATES = 1, 2, 3
+# failure better than its neighbours, whose rates it has poisoned. PROBLEM_LOST is no failure:
+# a fluid particle that left the domain box (finite state) is removed from the run and counted.
+PROBLEM_STATE, PROBLEM_OUTSIDE, PROBLEM_RATES, PROBLEM_LOST = 1, 2, 3, 4
 
 
 def make_particle_stats(phys, jit=_plain):
-    """(|a|^2, |v|^2, problem) of particle i for the time step and the health check.
-    problem: 0 fine, PROBLEM_STATE (non-finite x, v or rho, or rho <= 0), PROBLEM_OUTSIDE (left
-    the domain box), PROBLEM_RATES (non-finite dv/dt or drho/dt). Compiled without fastmath."""
+    """(|a|^2, |v|^2, |rho/rho0 - 1|, problem) of particle i for the time step, the health check
+    and the compressibility diagnostics (the last three over fluid particles only).
+    problem: 0 fine, PROBLEM_STATE (non-finite x, v or rho, or rho <= 0), PROBLEM_OUTSIDE (a
+    wall particle left the domain box), PROBLEM_RATES (non-finite dv/dt or drho/dt),
+    PROBLEM_LOST (a fluid particle left the domain box: the Simulation removes it, or stops
+    when domain.lost_particles = 'stop'). Compiled without fastmath."""
     F = phys.float_type
-    ZERO = F(0.0)
+    ZERO = F(0.0); ONE = F(1.0)
     U0 = np.uint32(0); U1 = np.uint32(1); U2 = np.uint32(2); U3 = np.uint32(3)
     FLUID_K = np.uint8(FLUID)
     THREE_D = phys.dim == 3
     PX = bool(phys.periodic_x)
     PY = bool(phys.periodic_y)
     STATE = np.uint8(PROBLEM_STATE); OUTSIDE = np.uint8(PROBLEM_OUTSIDE); RATES = np.uint8(PROBLEM_RATES)
+    LOST = np.uint8(PROBLEM_LOST)
+    IRHO0 = np.uint32(P_INV_RHO0)
 
-    def particle_stats(i, posm, velr, acc, kind, gridf):
+    def particle_stats(i, posm, velr, acc, kind, gridf, prm):
         x = posm[i, U0]; y = posm[i, U1]; z = posm[i, U2]
         u = velr[i, U0]; v = velr[i, U1]; w_ = velr[i, U2]; rho = velr[i, U3]
         ax = acc[i, U0]; ay = acc[i, U1]; az = acc[i, U2]; dr = acc[i, U3]
+        fluid = kind[i] == FLUID_K
         problem = np.uint8(0)
+        outside = False
         if not math.isfinite(x + y + z + posm[i, U3] + u + v + w_ + rho) or not rho > ZERO:
             problem = STATE
         elif not PX and not (x >= gridf[0] and x <= gridf[6]):
-            problem = OUTSIDE
+            outside = True
         elif not PY and not (y >= gridf[1] and y <= gridf[7]):
-            problem = OUTSIDE
+            outside = True
         elif THREE_D and not (z >= gridf[2] and z <= gridf[8]):
-            problem = OUTSIDE
-        elif not math.isfinite(ax + ay + az + dr):
+            outside = True
+        if outside:
+            problem = LOST if fluid else OUTSIDE
+        elif problem == np.uint8(0) and not math.isfinite(ax + ay + az + dr):
             problem = RATES
-        a2 = ZERO; v2 = ZERO
-        if kind[i] == FLUID_K and problem == np.uint8(0):
+        a2 = ZERO; v2 = ZERO; dv = ZERO
+        if fluid and problem == np.uint8(0):
             a2 = ax * ax + ay * ay + az * az
             v2 = u * u + v * v + w_ * w_
-        return a2, v2, problem
+            dv = abs(rho * prm[IRHO0] - ONE)
+        return a2, v2, dv, problem
 
     return jit(particle_stats)
+
+
+def make_lost_code(phys, jit=_plain):
+    """code[i] = 1 for a fluid particle outside the domain box (a lost one, see
+    make_particle_stats; with use_mask != 0 only where mask[i] != 0: the owned particles of a
+    rank), else 0: the compaction that removes them keeps code 0."""
+    stats = make_particle_stats(phys, jit)
+    LOST = np.uint8(PROBLEM_LOST)
+
+    def lost_code(i, posm, velr, acc, kind, gridf, prm, mask, use_mask, code):
+        a2, v2, dv, problem = stats(i, posm, velr, acc, kind, gridf, prm)
+        lost = problem == LOST
+        if use_mask != np.int32(0):
+            lost = lost and mask[i] != np.uint8(0)
+        code[i] = np.uint32(1) if lost else np.uint32(0)
+
+    return jit(lost_code)
 
 
 def make_params(case, phys) -> np.ndarray:

@@ -1,8 +1,16 @@
 """The run: scene -> compiled kernels -> time loop with schedules, progress and health checks.
 
-A step that produces a non-finite value or sends a particle out of the domain stops the run at
-once: the message names the step, the particle id and the quantity, and the state before that
-step (the spare buffers of the cell sort) is written as a checkpoint and a particle snapshot.
+A step that produces a non-finite value or sends a wall particle out of the domain stops the
+run at once: the message names the step, the particle (global id, position, the offending
+value), the limit that set the step's dt, and the state before that step (the spare buffers of
+the cell sort) is written as a checkpoint and a particle snapshot. Fluid particles that leave
+the domain box are removed from the run and counted (domain.lost_particles = 'remove', the
+default) or stop it ('stop').
+
+The same reduction watches the compressibility: the Mach number max |v| / c0 against 0.1 and the
+density variation max |rho / rho0 - 1| against 1% (a weakly-compressible run past them is
+inaccurate: the speed of sound is too low for the flow); crossing either is logged at once,
+shown on the progress line and repeated in the end summary.
 """
 
 from __future__ import annotations
@@ -19,9 +27,20 @@ from . import backend as backends
 from .case import Case, resolved_toml
 from .grid import Grid
 from .integrators import make_integrator
-from .pairs import PROBLEM_OUTSIDE, make_params
+from .pairs import PROBLEM_OUTSIDE, PROBLEM_LOST, make_params
 from .physics.record import Physics
 from .scene import build_scene
+
+# The weakly-compressible assumption: Mach number and density variation the run should stay below.
+MACH_LIMIT = 0.1
+DENSITY_VARIATION_LIMIT = 0.01
+
+# What each time-step limit is, for the diagnosis of a failed step
+LIMIT_NAMES = {"force": "CFL force limit cfl sqrt(h / |a|max)",
+               "acoustic": "CFL acoustic limit cfl h / (c0 + |v|max)",
+               "viscous": "viscous limit 0.125 h^2 / nu",
+               "skin": "cell-skin limit (no particle leaves its cell's skin before the next sort)",
+               "dt_max": "time.dt_max"}
 
 QUANTITIES = (("posm", ("x", "y", "z", "mass")), ("velr", ("u", "v", "w", "rho")),
               ("acc", ("ax", "ay", "az", "drho/dt")))
@@ -45,6 +64,18 @@ class RunStats:
     dt_sum: float = 0.0
     limits: dict = field(default_factory=lambda: {"force": 0, "acoustic": 0, "skin": 0, "dt_max": 0})
     sorts: int = 0
+    # compressibility (end-of-step checks): max |v|/c0 and max |rho/rho0 - 1| over the fluid, the
+    # times they were reached; the last values (progress line)
+    mach_max: float = 0.0
+    mach_t: float = 0.0
+    drho_max: float = 0.0
+    drho_t: float = 0.0
+    mach: float = 0.0
+    drho: float = 0.0
+    # fluid particles removed because they left the domain box, their mass, and the removals
+    lost: int = 0
+    lost_mass: float = 0.0
+    lost_events: list = field(default_factory=list)
 
     def steps_per_second(self) -> float:
         # the first step carries the compilation: leave it out when there are others
@@ -111,15 +142,19 @@ class Simulation:
             self.callbacks.extend(output_callbacks(case))
         self.restart_states = None  # the callbacks' states of a checkpoint (see restore)
         self.stop_reason = None     # None: finished; else the signal or limit that stopped the run
+        self.last_limit = None      # (limit name, dt, cfl) of the last time step
+        self._step_dt = 0.0
+        self._ops = None
 
     # ------------------------------------------------------------------------ building blocks
-    def sort(self):
+    def sort(self, force: bool = False, at=None):
         """Sort by cell when the skin requires it; afterwards ws.spare holds the state as it was
         at that sort: the last good state, saved if a later step fails. Decomposed: every step,
         migration and halo copies first (ws.spare[:n_owned] is then the last good state of this
-        rank), the owned mask and halo index lists after."""
+        rank), the owned mask and halo index lists after. force: sort now (after a removal);
+        at: the (step, t) of the state when it is not (self.step, self.t)."""
         # (every step under MPI and with periodic axes: the halo and the wrap happen there)
-        due = (self.sorted_at is None or self.decomp is not None or self.skin <= 0
+        due = (force or self.sorted_at is None or self.decomp is not None or self.skin <= 0
                or not self.case.sph.reuse_cells
                or self.phys.periodic_x or self.phys.periodic_y
                or self.drift + 1.5 * self.step_move > 0.5 * self.skin)
@@ -132,7 +167,7 @@ class Simulation:
         else:
             self.kernels.sort(self.ws)
         self.drift = 0.0
-        self.sorted_at = (self.step, self.t)
+        self.sorted_at = (self.step, self.t) if at is None else at
         self.stats.sorts += 1
 
     def forces(self, posm, velr, acc):
@@ -144,20 +179,109 @@ class Simulation:
 
     def reduce_stats(self, where: str, posm=None, velr=None, acc=None):
         """(max |a|^2, max |v|^2) over the (owned, all ranks') fluid for the time step; a bad
-        particle anywhere stops the run on every rank (SimulationError, see fail)."""
+        particle anywhere stops the run on every rank (SimulationError, see fail); fluid
+        particles outside the domain box are removed (see remove_lost); the compressibility
+        is watched at the end of each step (see watch)."""
         if self.decomp is None:
-            a2, v2, bad, problem = self.kernels.stats(self.ws, posm=posm, velr=velr, acc=acc)
-            if bad >= 0:
-                self.fail(bad, problem, where, acc=acc)
-            return a2, v2
-        a2, v2, bad, problem = self.kernels.stats_masked(self.ws, self.ws.dd_owned, posm=posm, velr=velr, acc=acc)
+            st = self.kernels.stats(self.ws, posm=posm, velr=velr, acc=acc)
+            if st.bad >= 0:
+                self.fail(st.bad, st.problem, where, acc=acc)
+            if st.lost:
+                self.remove_lost(where, posm, velr, acc)
+            self.watch(where, st.v2, st.drho)
+            return st.a2, st.v2
+        st = self.kernels.stats_masked(self.ws, self.ws.dd_owned, posm=posm, velr=velr, acc=acc)
         key = _NO_PROBLEM
-        if bad >= 0:
-            key = float(problem * 2**40 + int(self.backend.to_host(self.ws.state.pid[bad:bad + 1])[0]))
-        red = self.allreduce(np.array([a2, v2, -key], np.float64), "max")
+        if st.bad >= 0:
+            key = float(st.problem * 2**40 + int(self.backend.to_host(self.ws.state.pid[st.bad:st.bad + 1])[0]))
+        red = self.allreduce(np.array([st.a2, st.v2, -key, st.drho, float(st.lost > 0)], np.float64), "max")
         if -red[2] < _NO_PROBLEM:
-            self._fail_global(bad if key == -red[2] else -1, problem, where, acc)
+            self._fail_global(st.bad if key == -red[2] else -1, st.problem, where, acc)
+        if red[4] > 0:
+            self.remove_lost(where, posm, velr, acc)
+        self.watch(where, float(red[1]), float(red[3]))
         return float(red[0]), float(red[1])
+
+    def watch(self, where: str, v2: float, drho: float):
+        """The compressibility after a step: Mach number and density variation against
+        MACH_LIMIT and DENSITY_VARIATION_LIMIT (logged once when first crossed)."""
+        if where != "end of step":
+            return
+        st = self.stats
+        t = self.t + self._step_dt
+        st.mach = math.sqrt(v2) / self.c0
+        st.drho = drho
+        if st.mach > st.mach_max:
+            if st.mach > MACH_LIMIT >= st.mach_max:
+                self.log(f"gsph: warning: Mach number max |v|/c0 = {st.mach:.3f} exceeds {MACH_LIMIT:g} at step "
+                         f"{self.step + 1}, t = {t:.6g} s (|v|max = {math.sqrt(v2):.4g} m/s, c0 = {self.c0:.4g} m/s): "
+                         "the speed of sound is too low for this flow, raise physics.c0 or physics.u_max")
+            st.mach_max, st.mach_t = st.mach, t
+        if drho > st.drho_max:
+            if drho > DENSITY_VARIATION_LIMIT >= st.drho_max:
+                self.log(f"gsph: warning: density variation max |rho/rho0 - 1| = {drho:.2%} exceeds "
+                         f"{DENSITY_VARIATION_LIMIT:.0%} at step {self.step + 1}, t = {t:.6g} s: the fluid is too "
+                         "compressible (c0 too low), pressures and volumes are off")
+            st.drho_max, st.drho_t = drho, t
+
+    def compressibility_summary(self) -> str:
+        st = self.stats
+        over = [name for name, v, lim in (("Mach", st.mach_max, MACH_LIMIT),
+                                          ("density variation", st.drho_max, DENSITY_VARIATION_LIMIT)) if v > lim]
+        text = (f"max Mach |v|/c0 = {st.mach_max:.3f} at t = {st.mach_t:.4g} s (limit {MACH_LIMIT:g}), "
+                f"max |rho/rho0 - 1| = {st.drho_max:.2%} at t = {st.drho_t:.4g} s (limit {DENSITY_VARIATION_LIMIT:.0%})")
+        if over:
+            text = "WARNING, " + " and ".join(over) + " over the limit (c0 too low for this flow): " + text
+        return text
+
+    def remove_lost(self, where: str, posm=None, velr=None, acc=None):
+        """Fluid particles outside the domain box: removed from the run (compacted out of the
+        arrays; under MPI dropped by the next migration) and counted, or with
+        domain.lost_particles = 'stop' the run stops on the first of them. Collective under MPI."""
+        from .decomp.ops import Ops
+
+        if self._ops is None:
+            self._ops = Ops(self.backend)
+        ops, ws, b = self._ops, self.ws, self.backend
+        mask = ws.dd_owned if self.decomp is not None else None
+        keep, lost, m, nl = self.kernels.lost_rows(ws, ops, posm=posm, velr=velr, acc=acc, mask=mask)
+        checked = {"posm": ws.state.posm if posm is None else posm, "pid": ws.state.pid}
+        rows = {k: np.asarray(ops.to_host(ops.gather(a, lost, nl))) if nl else np.zeros((0,) + tuple(a.shape[1:]), a.dtype)
+                for k, a in checked.items()}
+        if self.case.domain.lost_particles == "stop":
+            index = int(np.min(ops.to_host(lost))) if nl else -1
+            if self.decomp is None:
+                self.fail(index, PROBLEM_OUTSIDE, where)
+            self._fail_global(index, PROBLEM_OUTSIDE, where)
+        n_lost, mass = nl, float(rows["posm"][:, 3].astype(np.float64).sum())
+        ids, first = rows["pid"][:5].tolist(), rows["posm"][:1, :self.case.domain.dim]
+        if self.decomp is not None:
+            # lost rows are no longer owned: the reductions and the output skip them, the next
+            # migration drops them
+            if nl:
+                ops.scatter(ws.dd_owned, lost, b.zeros((nl,), np.uint8), nl)
+            n_lost = int(self.allreduce(nl, "sum"))
+            mass = float(self.allreduce(mass, "sum"))
+            parts = self.comm.gather((ids, first), root=0) or []
+            ids = [i for p in parts for i in p[0]][:5]
+            first = next((p[1] for p in parts if len(p[1])), first)
+            self.decomp.n_total -= n_lost
+            self.decomp.mass_total -= mass
+        else:
+            self.kernels.compact(ws, ops, keep, m)
+            # the cell lists are stale: sort now; the spare then holds this (checked) state
+            end = where == "end of step"
+            self.sort(force=True, at=(self.step + 1, self.t + self._step_dt) if end else None)
+        st = self.stats
+        st.lost += n_lost
+        st.lost_mass += mass
+        t = self.t + (self._step_dt if where == "end of step" else 0.0)
+        st.lost_events.append((self.step + 1, t, n_lost))
+        at = ", ".join(f"{x:.4g}" for x in np.asarray(first).ravel()[:self.case.domain.dim])
+        self.log(f"gsph: step {self.step + 1}, t = {t:.6g} s: {n_lost} fluid particle(s) left the domain box "
+                 f"lo={self.grid.lo[:self.case.domain.dim]} hi={self.grid.hi[:self.case.domain.dim]} and were removed "
+                 f"(ids {', '.join(map(str, ids))}{', ...' if n_lost > len(ids) else ''}; first at ({at})); "
+                 f"{st.lost} lost so far ({st.lost_mass:.4g} kg)")
 
     # ------------------------------------------------------------- ranks (see gsph.decomp)
     @property
@@ -198,6 +322,8 @@ class Simulation:
         remaining = self.case.time.t_end - self.t
         if 0 < remaining < dt:
             dt = remaining
+        self.last_limit = (which, dt, cfl)
+        self._step_dt = dt
         self.step_move = dt * vfast
         self.drift += self.step_move
         return dt
@@ -237,9 +363,10 @@ class Simulation:
             host["acc"] = self.backend.to_host(acc)[index]
         pid = int(host["pid"])
         dim = self.case.domain.dim
+        pos = "(" + ", ".join(f"{float(x):.6g}" for x in host["posm"][:dim]) + ")"
         if problem == PROBLEM_OUTSIDE:
             quantity = "position"
-            detail = f"left the domain box lo={self.grid.lo[:dim]} hi={self.grid.hi[:dim]} at {tuple(float(x) for x in host['posm'][:dim])}"
+            detail = f"left the domain box lo={self.grid.lo[:dim]} hi={self.grid.hi[:dim]} at {pos}"
         else:
             quantity = "?"
             for name, labels in QUANTITIES:
@@ -252,10 +379,15 @@ class Simulation:
                     break
             value = next((vals[c] for name, labels in QUANTITIES for c, label in enumerate(labels)
                           if label == quantity for vals in [host[name]]), float("nan"))
-            detail = f"{quantity} became {'non-positive' if np.isfinite(value) else 'non-finite'} ({value})"
+            detail = (f"{quantity} became {'non-positive' if np.isfinite(value) else 'non-finite'} ({value}) "
+                      f"at {pos}")
         kind = "fluid" if int(host["kind"]) == 0 else "boundary"
         msg = (f"unstable run stopped at step {self.step + 1} (t = {self.t:.6g} s, {where}): "
                f"{kind} particle {pid} {detail}")
+        if self.last_limit is not None:
+            which, dt, cfl = self.last_limit
+            msg += (f"; the step's dt = {dt:.4g} s was set by the {LIMIT_NAMES.get(which, which)}"
+                    f" (time.cfl = {cfl:g}): a smaller time.cfl (or dt_max) may keep the run stable")
         return msg, pid, quantity
 
     def save_last_good(self) -> Path:
@@ -283,7 +415,8 @@ class Simulation:
         return {"backend": self.backend.describe(), "physics": self.phys.describe(),
                 "c0": self.c0, "h": self.h, "n_fluid": self.scene.n_fluid, "n_wall": self.scene.n_wall,
                 "fluid_volume": self.scene.fluid_volume,
-                "mpi_ranks": 1 if self.comm is None else self.comm.Get_size()}
+                "mpi_ranks": 1 if self.comm is None else self.comm.Get_size(),
+                "lost_particles": self.stats.lost, "lost_mass": self.stats.lost_mass}
 
     def host_state(self):
         """The particles on the host. Decomposed: a collective call (every rank must make it);
@@ -421,6 +554,9 @@ class Simulation:
                 f"{sps:.1f} steps/s  {sps * n:.3e} particle-steps/s  ETA {_hms(eta)}")
         if self.decomp is not None:
             line += f"  imbalance {self.decomp.imbalance:.1%}"
+        line += f"  Mach {st.mach:.3f}{'(!)' if st.mach > MACH_LIMIT else ''}  |drho| {st.drho:.2%}{'(!)' if st.drho > DENSITY_VARIATION_LIMIT else ''}"
+        if st.lost:
+            line += f"  lost {st.lost}"
         return line
 
     def summary(self) -> str:
@@ -433,7 +569,8 @@ class Simulation:
                 f"(first step incl. compilation {st.first_step_wall:.2f} s); "
                 f"dt min/mean/max = {st.dt_min:.3e}/{mean_dt:.3e}/{st.dt_max:.3e} s (limited by {limits}); "
                 f"{st.sorts} cell sorts; "
-                f"{sps:.2f} steps/s, {sps * n:.4e} particle-steps/s")
+                f"{sps:.2f} steps/s, {sps * n:.4e} particle-steps/s; {self.compressibility_summary()}; "
+                f"{st.lost} fluid particles lost (left the domain box, removed, {st.lost_mass:.4g} kg)")
 
 
 _NO_PROBLEM = float(2**60)  # the health-check key of a rank without a bad particle

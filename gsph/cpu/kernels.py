@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from ..kernels_base import KernelsBase
+from ..kernels_base import KernelsBase, Stats
+from ..pairs import PROBLEM_LOST
 
 
 @njit(cache=True)
@@ -43,9 +44,9 @@ class CPUKernels(KernelsBase):
         stats = self.stats_fn
 
         @njit(parallel=True, cache=True)
-        def _stats(posm, velr, acc, kind, gridf, a2, v2, problem):
+        def _stats(posm, velr, acc, kind, gridf, prm, a2, v2, dv, problem):
             for i in prange(posm.shape[0]):
-                a2[i], v2[i], problem[i] = stats(np.uint32(i), posm, velr, acc, kind, gridf)
+                a2[i], v2[i], dv[i], problem[i] = stats(np.uint32(i), posm, velr, acc, kind, gridf, prm)
 
         self._stats = _stats
 
@@ -65,23 +66,29 @@ class CPUKernels(KernelsBase):
         _cell_offsets(cells, ws.grid.ncells, ws.offset)
         ws.swap()
 
-    def stats(self, ws, posm=None, velr=None, acc=None, mask=None):
-        """(max |a|^2, max |v|^2 over fluid, index of the first bad particle or -1, problem),
-        over the particles with mask[i] != 0 when a mask is given (MPI: not the halo copies)."""
+    def stats(self, ws, posm=None, velr=None, acc=None, mask=None) -> Stats:
+        """The health-check reduction (kernels_base.Stats) over the particles with mask[i] != 0
+        when a mask is given (MPI: not the halo copies)."""
         s = ws.state
         n = ws.n
-        a2 = np.empty(n, self.F); v2 = np.empty(n, self.F); problem = np.empty(n, np.uint8)
+        a2 = np.empty(n, self.F); v2 = np.empty(n, self.F); dv = np.empty(n, self.F)
+        problem = np.empty(n, np.uint8)
         self._stats(s.posm if posm is None else posm, s.velr if velr is None else velr,
-                    s.acc if acc is None else acc, s.kind, ws.gridf, a2, v2, problem)
+                    s.acc if acc is None else acc, s.kind, ws.gridf, ws.prm, a2, v2, dv, problem)
         if mask is not None:
             out = np.asarray(mask[:n]) == 0
-            a2[out] = 0; v2[out] = 0; problem[out] = 0
+            a2[out] = 0; v2[out] = 0; dv[out] = 0; problem[out] = 0
+        lost = problem == PROBLEM_LOST
+        n_lost = int(np.count_nonzero(lost))
+        if n_lost:
+            problem[lost] = 0
         if problem.any():
             # most telling problem first (lowest code), then the lowest index
             key = np.where(problem > 0, problem.astype(np.int64) << 32, np.int64(1) << 40) + np.arange(n)
             k = int(np.argmin(key))
-            return 0.0, 0.0, k, int(problem[k])
-        return float(a2.max(initial=0.0)), float(v2.max(initial=0.0)), -1, 0
+            return Stats(0.0, 0.0, 0.0, k, int(problem[k]), n_lost)
+        return Stats(float(a2.max(initial=0.0)), float(v2.max(initial=0.0)), float(dv.max(initial=0.0)),
+                     -1, 0, n_lost)
 
     # -- MPI decomposition (gsph.decomp): the reductions over the particles a rank owns -----
     def stats_masked(self, ws, mask, posm=None, velr=None, acc=None):

@@ -10,7 +10,8 @@ import math
 import numpy as np
 from numba import cuda
 
-from ..kernels_base import KernelsBase
+from ..kernels_base import PARTICLE_WORK, KernelsBase, Stats
+from ..pairs import PROBLEM_LOST
 
 SCAN_BLOCK = 512  # elements per scan block (two per thread)
 U1 = np.uint32(1)
@@ -147,40 +148,53 @@ def _reset_stats(res):
     res[0] = 0.0
     res[1] = 0.0
     res[2] = NO_PROBLEM
+    res[3] = 0.0
+    res[4] = 0.0
 
 
 def _make_stats_kernel(stats, F):
     ZERO = F(0.0)
     BIG = np.int64(1) << np.int64(40)
+    LOST = np.uint8(PROBLEM_LOST)
 
     @cuda.jit
-    def stats_kernel(posm, velr, acc, kind, gridf, mask, use_mask, res):
+    def stats_kernel(posm, velr, acc, kind, gridf, prm, mask, use_mask, res):
         # res (float64): max |a|^2, max |v|^2, min problem key (problem << 32 | index; exact in
-        # float64 below 2^53), so that one copy brings the whole answer back
+        # float64 below 2^53), max |rho/rho0 - 1|, the number of lost particles: one copy
+        # brings the whole answer back
         sa = cuda.shared.array(STATS_THREADS, F)
         sv = cuda.shared.array(STATS_THREADS, F)
+        sd = cuda.shared.array(STATS_THREADS, F)
         sb = cuda.shared.array(STATS_THREADS, np.int64)
+        sl = cuda.shared.array(STATS_THREADS, np.int32)
         tid = cuda.threadIdx.x
         i = cuda.grid(1)
-        a2 = ZERO; v2 = ZERO; bad = BIG
+        a2 = ZERO; v2 = ZERO; dv = ZERO; bad = BIG; lost = np.int32(0)
         if i < posm.shape[0] and (use_mask == 0 or mask[i] != np.uint8(0)):
-            a2, v2, pr = stats(np.uint32(i), posm, velr, acc, kind, gridf)
-            if pr != np.uint8(0):
+            a2, v2, dv, pr = stats(np.uint32(i), posm, velr, acc, kind, gridf, prm)
+            if pr == LOST:
+                lost = np.int32(1)
+            elif pr != np.uint8(0):
                 # most telling problem first (lowest code), then the lowest index
                 bad = (np.int64(pr) << np.int64(32)) + np.int64(i)
-        sa[tid] = a2; sv[tid] = v2; sb[tid] = bad
+        sa[tid] = a2; sv[tid] = v2; sd[tid] = dv; sb[tid] = bad; sl[tid] = lost
         s = STATS_THREADS // 2
         while s > 0:
             cuda.syncthreads()
             if tid < s:
                 sa[tid] = max(sa[tid], sa[tid + s])
                 sv[tid] = max(sv[tid], sv[tid + s])
+                sd[tid] = max(sd[tid], sd[tid + s])
                 sb[tid] = min(sb[tid], sb[tid + s])
+                sl[tid] = sl[tid] + sl[tid + s]
             s //= 2
         if tid == 0:
             cuda.atomic.max(res, 0, np.float64(sa[0]))
             cuda.atomic.max(res, 1, np.float64(sv[0]))
             cuda.atomic.min(res, 2, np.float64(sb[0]))
+            cuda.atomic.max(res, 3, np.float64(sd[0]))
+            if sl[0] > 0:
+                cuda.atomic.add(res, 4, np.float64(sl[0]))
 
     return stats_kernel
 
@@ -190,6 +204,8 @@ def _grid(n, tpb=256):
 
 
 class CUDAKernels(KernelsBase):
+    particle_work = PARTICLE_WORK + ("slot", "perm", "cellid_spare")
+
     def __init__(self, backend, phys):
         super().__init__(backend, phys)
         self._stats_kernel = _make_stats_kernel(self.stats_fn, self.F)
@@ -199,8 +215,8 @@ class CUDAKernels(KernelsBase):
         ws.slot = cuda.device_array(ws.n, np.uint32)
         ws.perm = cuda.device_array(ws.n, np.uint32)
         ws.cellid_spare = cuda.device_array(ws.n, np.uint32)
-        ws.res = cuda.device_array(3, np.float64)
-        ws.res_host = cuda.pinned_array(3, np.float64)
+        ws.res = cuda.device_array(5, np.float64)
+        ws.res_host = cuda.pinned_array(5, np.float64)
         ws.no_mask = cuda.device_array(1, np.uint8)
 
     def sort(self, ws):
@@ -221,18 +237,19 @@ class CUDAKernels(KernelsBase):
         ws.cellid, ws.cellid_spare = ws.cellid_spare, ws.cellid
         ws.swap()
 
-    def stats(self, ws, posm=None, velr=None, acc=None, mask=None):
+    def stats(self, ws, posm=None, velr=None, acc=None, mask=None) -> Stats:
         s = ws.state
         _reset_stats[1, 1](ws.res)
         self._stats_kernel[_grid(ws.n, STATS_THREADS)](
             s.posm if posm is None else posm, s.velr if velr is None else velr,
-            s.acc if acc is None else acc, s.kind, ws.gridf,
+            s.acc if acc is None else acc, s.kind, ws.gridf, ws.prm,
             ws.no_mask if mask is None else mask, np.int32(mask is not None), ws.res)
         ws.res.copy_to_host(ws.res_host)
-        a2, v2, key = float(ws.res_host[0]), float(ws.res_host[1]), int(ws.res_host[2])
+        r = ws.res_host
+        key, lost = int(r[2]), int(r[4])
         if key != 1 << 40:
-            return 0.0, 0.0, key & 0xFFFFFFFF, key >> 32
-        return a2, v2, -1, 0
+            return Stats(0.0, 0.0, 0.0, key & 0xFFFFFFFF, key >> 32, lost)
+        return Stats(float(r[0]), float(r[1]), float(r[3]), -1, 0, lost)
 
     # -- MPI decomposition (gsph.decomp): the reductions over the particles a rank owns -----
     def stats_masked(self, ws, mask, posm=None, velr=None, acc=None):
