@@ -110,7 +110,7 @@ class SPH(_Model):
 
 class Time(_Model):
     t_end: PositiveFloat = Field(description="Physical end time, s.")
-    cfl: Annotated[float, Field(gt=0, le=1)] = Field(0.25, description="Factor on the acoustic and force time-step limits (the viscous limit 0.125 h^2 / nu of the laminar models carries its own factor).")
+    cfl: Annotated[float, Field(gt=0, le=4)] = Field(0.25, description="Factor on the acoustic and force time-step limits (the viscous limit 0.125 h^2 / nu of the laminar models carries its own factor). 0.25 is safe; 0.5 was stable on the 2D dam break; past about 1 the run goes unstable and stops with a diagnosis naming the limit (docs/stability.md).")
     integrator: Literal["predictor_corrector", "symplectic"] = Field(
         "predictor_corrector",
         description="predictor_corrector: GPUSPH's two-pass midpoint scheme; symplectic: DualSPHysics' symplectic scheme (two passes, density by a rational update).")

@@ -30,22 +30,29 @@ def _poison(sim, array, row_of_pid, column, value):
     arr[row, column] = value
 
 
-@pytest.mark.parametrize("array,column,value,quantity", [
-    ("velr", 0, np.nan, "u"),
-    ("velr", 3, np.inf, "rho"),
-    ("posm", 1, 50.0, "position"),
+def _wall_pid(sim):
+    s = sim.host_state()
+    return int(s.pid[s.kind == 1].min())
+
+
+@pytest.mark.parametrize("array,column,value,quantity,wall", [
+    ("velr", 0, np.nan, "u", False),
+    ("velr", 3, np.inf, "rho", False),
+    # a wall particle outside the domain stops the run (a fluid one is removed: test_stability)
+    ("posm", 1, 50.0, "position", True),
 ])
-def test_bad_state_stops_with_diagnosis(tmp_path, array, column, value, quantity):
+def test_bad_state_stops_with_diagnosis(tmp_path, array, column, value, quantity, wall):
     sim, history = _sim(tmp_path)
     step = sim.step
-    _poison(sim, array, 7, column, value)
+    target = _wall_pid(sim) if wall else 7
+    _poison(sim, array, target, column, value)
     history[(sim.step, sim.t)] = sim.host_state().sorted_by_id()
     with pytest.raises(SimulationError) as info:
         sim.advance()
     err = info.value
-    assert err.particle == 7 and err.step == step + 1
+    assert err.particle == target and err.step == step + 1
     assert err.quantity == quantity
-    assert f"particle 7" in str(err) and f"step {step + 1}" in str(err)
+    assert f"particle {target}" in str(err) and f"step {step + 1}" in str(err)
     # the last good state: the state at the last cell sort before the failure (cell lists are
     # reused while the skin allows), saved exactly
     state, attrs = read_checkpoint(err.checkpoint)
