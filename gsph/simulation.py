@@ -34,6 +34,10 @@ from .scene import build_scene
 # The weakly-compressible assumption: Mach number and density variation the run should stay below.
 MACH_LIMIT = 0.1
 DENSITY_VARIATION_LIMIT = 0.01
+# A fluid particle as fast as sound is no flow a weakly-compressible run resolves: the run has
+# gone unstable (particles shot out of the flow), and stops rather than remove them as lost.
+MACH_STOP = 1.0
+PROBLEM_SPEED = 9  # (host-side problem code of that stop; the device codes are in gsph.pairs)
 
 # What each time-step limit is, for the diagnosis of a failed step
 LIMIT_NAMES = {"force": "CFL force limit cfl sqrt(h / |a|max)",
@@ -143,6 +147,9 @@ class Simulation:
         self.restart_states = None  # the callbacks' states of a checkpoint (see restore)
         self.stop_reason = None     # None: finished; else the signal or limit that stopped the run
         self.last_limit = None      # (limit name, dt, cfl) of the last time step
+        from collections import deque
+
+        self.recent_limits = deque(maxlen=100)  # which limit set dt, over the last 100 steps
         self._step_dt = 0.0
         self._ops = None
 
@@ -211,6 +218,8 @@ class Simulation:
         t = self.t + self._step_dt
         st.mach = math.sqrt(v2) / self.c0
         st.drho = drho
+        if st.mach >= MACH_STOP:
+            self._fail_speed(where)
         if st.mach > st.mach_max:
             if st.mach > MACH_LIMIT >= st.mach_max:
                 self.log(f"gsph: warning: Mach number max |v|/c0 = {st.mach:.3f} exceeds {MACH_LIMIT:g} at step "
@@ -223,6 +232,20 @@ class Simulation:
                          f"{DENSITY_VARIATION_LIMIT:.0%} at step {self.step + 1}, t = {t:.6g} s: the fluid is too "
                          "compressible (c0 too low), pressures and volumes are off")
             st.drho_max, st.drho_t = drho, t
+
+    def _fail_speed(self, where: str):
+        """Stop on the fastest fluid particle (a failure path: host copies are fine)."""
+        b, ws = self.backend, self.ws
+        velr = b.to_host(ws.state.velr)
+        fluid = b.to_host(ws.state.kind) == 0
+        if self.decomp is not None:
+            fluid &= b.to_host(ws.dd_owned)[:ws.n] != 0
+        v2 = np.where(fluid, (velr[:, :3].astype(np.float64) ** 2).sum(axis=1), -1.0)
+        index = int(np.argmax(v2)) if len(v2) else -1
+        if self.decomp is None:
+            self.fail(index, PROBLEM_SPEED, where)
+        best = self.allreduce(float(v2[index]) if index >= 0 else -1.0, "max")
+        self._fail_global(index if index >= 0 and float(v2[index]) == best else -1, PROBLEM_SPEED, where)
 
     def compressibility_summary(self) -> str:
         st = self.stats
@@ -323,6 +346,7 @@ class Simulation:
         if 0 < remaining < dt:
             dt = remaining
         self.last_limit = (which, dt, cfl)
+        self.recent_limits.append(which)
         self._step_dt = dt
         self.step_move = dt * vfast
         self.drift += self.step_move
@@ -367,6 +391,11 @@ class Simulation:
         if problem == PROBLEM_OUTSIDE:
             quantity = "position"
             detail = f"left the domain box lo={self.grid.lo[:dim]} hi={self.grid.hi[:dim]} at {pos}"
+        elif problem == PROBLEM_SPEED:
+            quantity = "speed"
+            speed = float(np.sqrt((host["velr"][:3].astype(np.float64) ** 2).sum()))
+            detail = (f"moves at |v| = {speed:.4g} m/s at {pos}, faster than sound (c0 = {self.c0:.4g} m/s, "
+                      f"Mach {speed / self.c0:.3g} >= {MACH_STOP:g}): the run went unstable")
         else:
             quantity = "?"
             for name, labels in QUANTITIES:
@@ -386,8 +415,16 @@ class Simulation:
                f"{kind} particle {pid} {detail}")
         if self.last_limit is not None:
             which, dt, cfl = self.last_limit
-            msg += (f"; the step's dt = {dt:.4g} s was set by the {LIMIT_NAMES.get(which, which)}"
-                    f" (time.cfl = {cfl:g}): a smaller time.cfl (or dt_max) may keep the run stable")
+            from collections import Counter
+
+            recent = Counter(self.recent_limits).most_common()
+            main = recent[0][0]
+            msg += (f"; the step's dt = {dt:.4g} s was set by the {LIMIT_NAMES.get(which, which)}; over the last "
+                    f"{len(self.recent_limits)} steps dt was set by the "
+                    + ", ".join(f"{k} limit {v} times" for k, v in recent)
+                    + f" (time.cfl = {cfl:g}"
+                    + (f", viscous limit {0.125 * self.h * self.h / self.case.nu:.4g} s" if self.phys.laminar else "")
+                    + f"): a smaller time.cfl{' or dt_max' if main != 'viscous' else ''} may keep it stable")
         return msg, pid, quantity
 
     def save_last_good(self) -> Path:

@@ -109,3 +109,98 @@ def test_bad_domain_option_names_key():
     with pytest.raises(Exception) as info:
         tank_case(domain={"lost_particles": "ignore"})
     assert "lost_particles" in str(info.value) and "remove" in str(info.value)
+
+
+# ------------------------------------------------------------------------ sound speed, time step
+H_DB = 0.15
+V_DB = math.sqrt(2 * G * H_DB)   # the velocity scale of c0 = 'auto' (10 sqrt(2 g H))
+
+
+def dambreak(tmp_path=None, c0_factor=10.0, cfl=0.25, t_end=0.4, cell_skin=0.1, **extra):
+    """2D dam break, column 0.15 x 0.15 m in a 0.6 m tank (dp = 0.0125 m, 144 fluid particles):
+    the surge hits the far wall at t ~ 0.25 s. c0 = c0_factor sqrt(2 g H)."""
+    data = {"schema_version": 1, "case": {"name": "db"}, "domain": {"dim": 2},
+            "tank": {"lo": [0, 0], "hi": [0.6, 0.3]}, "fluid": [{"lo": [0, 0], "hi": [0.15, H_DB]}],
+            "sph": {"dp": 0.0125, "cell_skin": cell_skin}, "time": {"t_end": t_end, "cfl": cfl},
+            "physics": {"precision": "double", "c0": c0_factor * V_DB},
+            "output": {"progress_interval": 0}}
+    if tmp_path is not None:
+        data["output"].update({"dir": str(tmp_path / "out"), "particles": {"dt": 0.01},
+                               "gauges": {"dt": 0.005}, "probes": {"dt": 0.005}})
+        # inside the column, wet until the failure (a dry probe or gauge writes NaN by design)
+        data["gauges"] = [{"name": "G1", "x": 0.05}, {"name": "G2", "x": 0.1}]
+        data["probes"] = [{"name": "P1", "x": 0.05, "y": 0.02}]
+    for k, v in extra.items():
+        data.setdefault(k, {}).update(v)
+    return case_from_dict(data)
+
+
+def _run(case, write_output=False):
+    logs = []
+    sim = Simulation(case, backend=CPU(), write_output=write_output, log=logs.append)
+    sim.run(progress=False)
+    return sim, logs
+
+
+def _peak_pressure(sim):
+    """The largest fluid pressure of the run (Tait), from the largest density variation."""
+    from gsph.physics.eos import tait_B
+
+    p = sim.case.physics
+    return tait_B(p.rho0, sim.c0, p.gamma) * ((1 + sim.stats.drho_max) ** p.gamma - 1)
+
+
+@pytest.mark.parametrize("c0_factor", [10.0, 20.0, pytest.param(40.0, marks=SLOW)])
+def test_dambreak_stable_with_enough_sound_speed(c0_factor):
+    """Through the impact on the far wall: finite, nothing lost, the Mach number falls as 1/c0."""
+    sim, logs = _run(dambreak(c0_factor=c0_factor))
+    st = sim.stats
+    host = sim.host_state()
+    assert np.isfinite(host.posm).all() and np.isfinite(host.velr).all() and st.lost == 0
+    # the surge (2 sqrt(g H) = 1.41 sqrt(2 g H) in theory) runs at about c0 / (10 / 1.25)
+    assert 0.05 < st.mach_max * c0_factor < 1.6
+    assert "max Mach |v|/c0" in logs[-2]
+    # impact pressure peaks: finite and of the order of rho g H .. rho c0 |v|
+    peak = _peak_pressure(sim)
+    assert 1.0 * 1000 * G * H_DB < peak < 1000 * sim.c0 * V_DB
+    if c0_factor >= 40:
+        assert st.mach_max < MACH_LIMIT and st.drho_max < 0.01 and not any("warning" in l for l in logs)
+
+
+def test_dambreak_too_low_sound_speed_is_detected():
+    sim, logs = _run(dambreak(c0_factor=3.0))
+    st = sim.stats
+    assert st.mach_max > 0.3 and st.drho_max > 0.04
+    warnings = [l for l in logs if "warning" in l]
+    assert any("Mach number" in l and "raise physics.c0" in l for l in warnings)
+    assert any("density variation" in l and "exceeds 1%" in l for l in warnings)
+    assert "WARNING, Mach and density variation over the limit" in logs[-2]
+
+
+@pytest.mark.parametrize("cfl", [0.5])
+def test_dambreak_stable_at_twice_the_default_cfl(cfl):
+    """(the default 0.25 is test_dambreak_stable_with_enough_sound_speed[10])"""
+    sim, logs = _run(dambreak(cfl=cfl))
+    host = sim.host_state()
+    assert np.isfinite(host.velr).all() and sim.stats.lost == 0 and sim.stats.mach_max < 0.3
+
+
+def test_beyond_the_stable_time_step_stops_with_diagnosis(tmp_path):
+    """cfl = 2 with a full cell skin (so the skin limit does not hold dt back): the run stops,
+    names the limit that set dt and the particle, keeps the last good state, and writes no NaN."""
+    case = dambreak(tmp_path, cfl=2.0, cell_skin=1.0)
+    with pytest.raises(SimulationError) as info:
+        _run(case, write_output=True)
+    err, msg = info.value, str(info.value)
+    assert err.particle is not None and "fluid particle" in msg and " at (" in msg
+    assert "dt was set by the" in msg and "acoustic limit" in msg and "time.cfl = 2" in msg
+    from gsph.io.checkpoint import read_checkpoint
+
+    state, attrs = read_checkpoint(err.checkpoint)
+    assert np.isfinite(state.velr).all() and attrs["step"] < err.step
+    out = tmp_path / "out"
+    for f in sorted((out / "particles").glob("*.nc")) + [out / "gauges.nc", out / "probes.nc"]:
+        with xr.open_dataset(f) as ds:
+            for name, var in ds.data_vars.items():
+                if var.dtype.kind == "f":
+                    assert var.size and np.isfinite(var.values).all(), (f.name, name)
