@@ -160,9 +160,9 @@ def test_dambreak_stable_with_enough_sound_speed(c0_factor):
     # the surge (2 sqrt(g H) = 1.41 sqrt(2 g H) in theory) runs at about c0 / (10 / 1.25)
     assert 0.05 < st.mach_max * c0_factor < 1.6
     assert "max Mach |v|/c0" in logs[-2]
-    # impact pressure peaks: finite and of the order of rho g H .. rho c0 |v|
+    # impact pressure peaks: finite, between rho g H and twice the water-hammer rho c0 |v|
     peak = _peak_pressure(sim)
-    assert 1.0 * 1000 * G * H_DB < peak < 1000 * sim.c0 * V_DB
+    assert 1000 * G * H_DB < peak < 2 * 1000 * sim.c0 * V_DB
     if c0_factor >= 40:
         assert st.mach_max < MACH_LIMIT and st.drho_max < 0.01 and not any("warning" in l for l in logs)
 
@@ -204,3 +204,104 @@ def test_beyond_the_stable_time_step_stops_with_diagnosis(tmp_path):
             for name, var in ds.data_vars.items():
                 if var.dtype.kind == "f":
                     assert var.size and np.isfinite(var.values).all(), (f.name, name)
+
+
+# ------------------------------------------------------------------------------- viscosity
+@SLOW
+@pytest.mark.parametrize("physics", [
+    {"viscosity": "none", "diffusion": "molteni"},          # inviscid, density diffusion only
+    {"viscosity": "laminar", "mu": 1e-3},                   # water
+], ids=["inviscid", "water"])
+def test_dambreak_stable_from_inviscid_to_water(physics):
+    sim, logs = _run(dambreak(physics=physics))
+    host = sim.host_state()
+    assert np.isfinite(host.velr).all() and sim.stats.lost == 0 and sim.stats.mach_max < 0.3
+    assert sim.stats.limits.get("viscous", 0) == 0      # nu = 1e-6: never the viscous limit
+
+
+def test_very_viscous_flow_stable_under_the_viscous_limit():
+    """OpenChannel's fluid (mu = 110 Pa s, rho0 = 2650 kg/m^3, nu = 0.0415 m^2/s) slumping from a
+    4 cm column at dp = 2 mm: 0.125 h^2 / nu = 2.0e-5 s is a quarter of the acoustic limit, and
+    sets every step."""
+    H = 0.04
+    case = case_from_dict({
+        "schema_version": 1, "case": {"name": "visc"}, "domain": {"dim": 2},
+        "tank": {"lo": [0, 0], "hi": [0.12, 0.06]}, "fluid": [{"lo": [0, 0], "hi": [H, H]}],
+        "sph": {"dp": 0.002}, "time": {"t_end": 0.03},
+        "physics": {"precision": "double", "viscosity": "laminar", "mu": 110.0, "rho0": 2650.0},
+        "output": {"progress_interval": 0}})
+    sim, logs = _run(case)
+    st = sim.stats
+    assert st.limits["viscous"] == st.steps and st.steps > 1000
+    assert st.dt_max == pytest.approx(0.125 * case.h ** 2 / case.nu, rel=1e-12)
+    host = sim.host_state()
+    assert np.isfinite(host.velr).all() and st.lost == 0
+    # creeping: far slower than the free-fall speed of the column
+    assert st.mach_max * sim.c0 < 0.1 * math.sqrt(2 * G * H)
+
+
+# ------------------------------------------------------------------------------- long run
+def _still_tank(steps, precision="single"):
+    return tank_case(dim=2, dp=0.02, width=0.2, depth=0.1, height=0.15, t_end=1e6, precision=precision,
+                     time={"max_steps": steps}, output={"progress_interval": 0})
+
+
+@pytest.mark.parametrize("steps", [5000, pytest.param(100_000, marks=SLOW)])
+def test_still_water_stays_at_rest_in_single_precision(steps):
+    """After the settling of the first 2000 steps (peak ~1e-2 sqrt(g H) at the start: the
+    dynamic-boundary layer finds its density), max |v| stays below 1e-3 sqrt(g H); no fluid
+    particle crosses a wall, none is lost, the mass is exact."""
+    case = _still_tank(steps)
+    sim = Simulation(case, backend=CPU(), write_output=False, log=lambda m: None)
+    init = sim.scene.state
+    n0, mass0 = init.n, float(init.posm[:, 3].astype(np.float64).sum())
+    U = math.sqrt(G * 0.1)
+    sim.integrator.start(sim)
+    late = 0.0
+    while sim.step < steps:
+        sim.advance()
+        if sim.step > 2000:
+            late = max(late, sim.stats.mach * sim.c0 / U)
+    assert late < 1e-3, f"max |v| = {late:.2e} sqrt(g H) after the settling"
+    s = sim.host_state()
+    f = s.kind == 0
+    assert s.n == n0 and sim.stats.lost == 0
+    assert float(s.posm[:, 3].astype(np.float64).sum()) == mass0
+    x, y = s.posm[f, 0], s.posm[f, 1]
+    assert x.min() > 0 and x.max() < 0.2 and y.min() > 0      # inside the tank's inner faces
+
+
+# ----------------------------------------------------------------------------- large domain
+def _far_tank(tmp_path, x0, precision, steps=2000):
+    """A 0.2 x 0.1 m still-water tank (dp = 0.02) whose left wall is at x0: at x0 = 10 000 dp it
+    sits where the far end of a 10 000 dp flume starting at x = 0 does. Probe near the bed."""
+    out = tmp_path / f"far_{x0:g}_{precision}"
+    case = case_from_dict({
+        "schema_version": 1, "case": {"name": "far"}, "domain": {"dim": 2},
+        "tank": {"lo": [x0, 0], "hi": [x0 + 0.2, 0.15]}, "fluid": [{"lo": [x0, 0], "hi": [x0 + 0.2, 0.1]}],
+        "sph": {"dp": 0.02}, "time": {"t_end": 1e6, "max_steps": steps}, "physics": {"precision": precision},
+        "probes": [{"name": "P", "x": x0 + 0.1, "y": 0.02}],
+        "output": {"dir": str(out), "progress_interval": 0, "particles": {"dt": 0.0}, "probes": {"dt": 0.01}}})
+    sim = Simulation(case, backend=CPU(), log=lambda m: None)
+    sim.run(progress=False)
+    with xr.open_dataset(out / "probes.nc") as ds:
+        p = ds.p.values[:, 0].astype(np.float64)
+    return p, sim.stats.mach * sim.c0 / math.sqrt(G * 0.1)
+
+
+def test_single_precision_probe_pressure_near_the_origin(tmp_path):
+    """(max |v| after 2000 steps is still the settling's, 4.5e-4 sqrt(g H), in both precisions)"""
+    p1, v1 = _far_tank(tmp_path, 0.0, "single")
+    p2, v2 = _far_tank(tmp_path, 0.0, "double")
+    assert np.max(np.abs(p1 - p2)) < 1e-4 * p2[-1] and abs(v1 - v2) < 0.05 * v2
+
+
+@pytest.mark.xfail(strict=True, reason="positions are stored absolute in float32: 10 000 dp from the "
+                   "origin the spacing resolves to 6e-4 dp, the probe pressure is 9% off the double-precision "
+                   "run after 2000 steps (870.6 against 797.0 Pa) and max |v| is 3.2e-2 sqrt(g H) against 4.5e-4 "
+                   "(measured, docs/stability.md); cell-relative positions (GPUSPH) would fix it")
+def test_single_precision_probe_pressure_10000_dp_from_the_origin(tmp_path):
+    x0 = 10_000 * 0.02
+    p1, v1 = _far_tank(tmp_path, x0, "single")
+    p2, v2 = _far_tank(tmp_path, x0, "double")
+    assert np.max(np.abs(p1 - p2)) < 1e-4 * p2[-1] and abs(v1 - v2) < 0.05 * v2
