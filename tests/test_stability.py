@@ -94,6 +94,66 @@ def test_fluid_particle_leaving_the_domain_is_removed_and_counted(tmp_path, back
         assert int(ds.lost_particles[0]) == 0
 
 
+FALLING_BLOB = """
+schema_version = 1
+[case]
+name = "fall"
+[domain]
+dim = 2
+lo = [-0.1, -0.08]
+hi = [0.8, 0.4]
+[tank]
+lo = [0.0, 0.0]
+hi = [0.4, 0.2]
+[[fluid]]
+lo = [0.0, 0.0]
+hi = [0.4, 0.1]
+[[geometry]]
+shape = "box"
+fill = "fluid"
+lo = [0.55, -0.04]
+hi = [0.65, 0.0]
+[sph]
+dp = 0.02
+[physics]
+precision = "double"
+[time]
+t_end = 10.0
+[output]
+progress_interval = 0
+"""
+
+
+def test_falling_fluid_removed_on_two_ranks_as_on_one(tmp_path):
+    """10 fluid particles beside the tank fall out through the domain's floor (steps 265-271):
+    removed on rank 1 of 2 (slabs along x) exactly as on one rank; the decomposition's particle
+    count and mass checks follow the removals."""
+    from test_mpi import DRIVER, MPIRUN, mpirun
+
+    if MPIRUN is None:
+        pytest.skip("mpirun not found (pip install mpich)")
+    from gsph.case import load_case
+
+    path = tmp_path / "fall.toml"
+    path.write_text(FALLING_BLOB)
+    steps = 320
+    sim = Simulation(load_case(path), backend=CPU(), write_output=False, log=lambda m: None)
+    n0 = sim.ws.n
+    sim.integrator.start(sim)
+    for _ in range(steps):
+        sim.advance()
+    ref = sim.host_state().sorted_by_id()
+    assert sim.stats.lost == 10 and ref.n == n0 - 10
+    mpirun(2, DRIVER, path, tmp_path / "two.npz", "--steps", steps)
+    res = np.load(tmp_path / "two.npz")
+    assert list(res["bounds"])[1] < 9        # the blob (x > 0.55 m) is on rank 1
+    counts = res["steps"][:, 1]
+    assert counts[0] == n0 and counts[-1] == n0 - 10
+    np.testing.assert_array_equal(res["pid"], ref.pid)
+    np.testing.assert_allclose(res["posm"], ref.posm, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(res["steps"][-1, 2], ref.posm[:, 3].sum(), rtol=1e-12)
+
+
 def test_lost_particles_stop_when_asked(tmp_path):
     case = _tank(tmp_path, time={"max_steps": 6}, domain={"lost_particles": "stop"})
     sim = Simulation(case, backend=CPU(), log=lambda m: None)
