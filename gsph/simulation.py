@@ -209,13 +209,20 @@ class Simulation:
         self.watch(where, float(red[1]), float(red[3]))
         return float(red[0]), float(red[1])
 
+    def _checked_at(self, where: str):
+        """(step, t) of the state a check at `where` looks at: the end-of-step check sees the
+        state after the step being taken (none is being taken at the initial check)."""
+        if where == "end of step" and self._step_dt > 0:
+            return self.step + 1, self.t + self._step_dt
+        return self.step, self.t
+
     def watch(self, where: str, v2: float, drho: float):
         """The compressibility after a step: Mach number and density variation against
         MACH_LIMIT and DENSITY_VARIATION_LIMIT (logged once when first crossed)."""
         if where != "end of step":
             return
         st = self.stats
-        t = self.t + self._step_dt
+        step, t = self._checked_at(where)
         st.mach = math.sqrt(v2) / self.c0
         st.drho = drho
         if st.mach >= MACH_STOP:
@@ -223,13 +230,13 @@ class Simulation:
         if st.mach > st.mach_max:
             if st.mach > MACH_LIMIT >= st.mach_max:
                 self.log(f"gsph: warning: Mach number max |v|/c0 = {st.mach:.3f} exceeds {MACH_LIMIT:g} at step "
-                         f"{self.step + 1}, t = {t:.6g} s (|v|max = {math.sqrt(v2):.4g} m/s, c0 = {self.c0:.4g} m/s): "
+                         f"{step}, t = {t:.6g} s (|v|max = {math.sqrt(v2):.4g} m/s, c0 = {self.c0:.4g} m/s): "
                          "the speed of sound is too low for this flow, raise physics.c0 or physics.u_max")
             st.mach_max, st.mach_t = st.mach, t
         if drho > st.drho_max:
             if drho > DENSITY_VARIATION_LIMIT >= st.drho_max:
                 self.log(f"gsph: warning: density variation max |rho/rho0 - 1| = {drho:.2%} exceeds "
-                         f"{DENSITY_VARIATION_LIMIT:.0%} at step {self.step + 1}, t = {t:.6g} s: the fluid is too "
+                         f"{DENSITY_VARIATION_LIMIT:.0%} at step {step}, t = {t:.6g} s: the fluid is too "
                          "compressible (c0 too low), pressures and volumes are off")
             st.drho_max, st.drho_t = drho, t
 
@@ -277,7 +284,8 @@ class Simulation:
                 self.fail(index, PROBLEM_OUTSIDE, where)
             self._fail_global(index, PROBLEM_OUTSIDE, where)
         n_lost, mass = nl, float(rows["posm"][:, 3].astype(np.float64).sum())
-        ids, first = rows["pid"][:5].tolist(), rows["posm"][:1, :self.case.domain.dim]
+        order = np.argsort(rows["pid"], kind="stable")   # (the device compaction's order is arbitrary)
+        ids, first = rows["pid"][order][:5].tolist(), rows["posm"][order][:1, :self.case.domain.dim]
         if self.decomp is not None:
             # lost rows are no longer owned: the reductions and the output skip them, the next
             # migration drops them
@@ -286,22 +294,22 @@ class Simulation:
             n_lost = int(self.allreduce(nl, "sum"))
             mass = float(self.allreduce(mass, "sum"))
             parts = self.comm.gather((ids, first), root=0) or []
-            ids = [i for p in parts for i in p[0]][:5]
-            first = next((p[1] for p in parts if len(p[1])), first)
+            if parts:
+                ids = sorted(i for p in parts for i in p[0])[:5]
+                first = next((p[1] for p in parts if len(p[1]) and p[0][0] == ids[0]), first) if ids else first
             self.decomp.n_total -= n_lost
             self.decomp.mass_total -= mass
         else:
             self.kernels.compact(ws, ops, keep, m)
             # the cell lists are stale: sort now; the spare then holds this (checked) state
-            end = where == "end of step"
-            self.sort(force=True, at=(self.step + 1, self.t + self._step_dt) if end else None)
+            self.sort(force=True, at=self._checked_at(where))
         st = self.stats
         st.lost += n_lost
         st.lost_mass += mass
-        t = self.t + (self._step_dt if where == "end of step" else 0.0)
-        st.lost_events.append((self.step + 1, t, n_lost))
+        step, t = self._checked_at(where)
+        st.lost_events.append((step, t, n_lost))
         at = ", ".join(f"{x:.4g}" for x in np.asarray(first).ravel()[:self.case.domain.dim])
-        self.log(f"gsph: step {self.step + 1}, t = {t:.6g} s: {n_lost} fluid particle(s) left the domain box "
+        self.log(f"gsph: step {step}, t = {t:.6g} s: {n_lost} fluid particle(s) left the domain box "
                  f"lo={self.grid.lo[:self.case.domain.dim]} hi={self.grid.hi[:self.case.domain.dim]} and were removed "
                  f"(ids {', '.join(map(str, ids))}{', ...' if n_lost > len(ids) else ''}; first at ({at})); "
                  f"{st.lost} lost so far ({st.lost_mass:.4g} kg)")
@@ -492,6 +500,8 @@ class Simulation:
         for k, v in json.loads(attrs.get("integrator", "{}")).items():
             setattr(self.integrator, k, v)
         self.restart_states = json.loads(attrs.get("callbacks", "{}"))
+        self.stats.lost = int(attrs.get("lost_particles", 0))
+        self.stats.lost_mass = float(attrs.get("lost_fluid_mass", 0.0))
         self.log(f"gsph: restart from {path} at step {self.step}, t = {self.t:.6g} s")
 
     # ---------------------------------------------------------------------------- the loop

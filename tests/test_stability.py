@@ -88,10 +88,10 @@ def test_fluid_particle_leaving_the_domain_is_removed_and_counted(tmp_path, back
     assert "1 fluid particle(s) left the domain box" in text and "ids 7;" in text and "first at (" in text
     assert "1 fluid particles lost" in logs[-2]
     with xr.open_dataset(tmp_path / "out" / "particles" / "particles_000001.nc") as ds:
-        assert int(ds.lost_particles[0]) == 1 and int(ds.attrs["lost_particles"]) == 1
+        assert int(ds.attrs["lost_particles"]) == 1 and ds.attrs["lost_fluid_mass"] == pytest.approx(m7)
         assert ds.sizes["particle"] == n0 - 1 and np.isfinite(ds.v.values).all()
     with xr.open_dataset(tmp_path / "out" / "particles" / "particles_000000.nc") as ds:
-        assert int(ds.lost_particles[0]) == 0
+        assert int(ds.attrs["lost_particles"]) == 0
 
 
 FALLING_BLOB = """
@@ -308,8 +308,9 @@ def _still_tank(steps, precision="single"):
 
 @pytest.mark.parametrize("steps", [5000, pytest.param(100_000, marks=SLOW)])
 def test_still_water_stays_at_rest_in_single_precision(steps):
-    """After the settling of the first 2000 steps (peak ~1e-2 sqrt(g H) at the start: the
-    dynamic-boundary layer finds its density), max |v| stays below 1e-3 sqrt(g H); no fluid
+    """After the settling of the first 2000 steps (peak 1e-2 sqrt(g H) at the start: the
+    dynamic-boundary layer finds its density), max |v| stays below 1e-3 sqrt(g H) (measured:
+    5.2e-4 over steps 2000-5000); no fluid
     particle crosses a wall, none is lost, the mass is exact."""
     case = _still_tank(steps)
     sim = Simulation(case, backend=CPU(), write_output=False, log=lambda m: None)

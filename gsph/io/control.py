@@ -206,7 +206,8 @@ class RunControl:
         path, manifest = checkpoint_paths(sim.out_dir, sim.step, rank)
         extra = {"integrator": json.dumps(integrator_state(sim.integrator)),
                  "callbacks": json.dumps({cb.name: cb.state() for cb in sim.callbacks if hasattr(cb, "state")}),
-                 "rank": rank, "ranks": nranks, "reason": why, "dt": float(getattr(sim, "dt", 0.0))}
+                 "rank": rank, "ranks": nranks, "reason": why, "dt": float(getattr(sim, "dt", 0.0)),
+                 "lost_particles": int(sim.stats.lost), "lost_fluid_mass": float(sim.stats.lost_mass)}
         if state is not None:
             write_checkpoint(path, state, t=sim.t, step=sim.step, case=sim.case, extra=extra)
         sim.allreduce(0, "max")  # every rank's file is complete before the manifest names it

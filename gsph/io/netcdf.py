@@ -58,9 +58,6 @@ def global_attributes(case, meta: dict, feature_type: str | None = None) -> dict
         "standard_name_vocabulary": "CF Standard Name Table v93",
         "time_coverage_start": case.case.reference_time,
         "total_fluid_volume_initial": meta.get("fluid_volume", 0.0),
-        # fluid particles removed so far because they left the domain box (domain.lost_particles)
-        "lost_particles": np.int64(meta.get("lost_particles", 0)),
-        "lost_fluid_mass": float(meta.get("lost_mass", 0.0)),
     }
     if feature_type:
         attrs["featureType"] = feature_type
@@ -119,6 +116,10 @@ def write_particles(path, state, t: float, case, meta: dict) -> Path:
     p = B * ((rho / rho0) ** case.physics.gamma - 1.0)
     with netCDF4.Dataset(tmp, "w", format="NETCDF4") as ds:
         ds.setncatts(global_attributes(case, meta, "trajectory"))
+        # fluid particles removed up to this snapshot because they left the domain box
+        # (domain.lost_particles), and their mass
+        ds.setncatts({"lost_particles": np.int64(meta.get("lost_particles", 0)),
+                      "lost_fluid_mass": float(meta.get("lost_mass", 0.0))})
         ds.createDimension("time", None)
         ds.createDimension("particle", len(order))
         tv = ds.createVariable("time", "f8", ("time",))
@@ -128,10 +129,6 @@ def write_particles(path, state, t: float, case, meta: dict) -> Path:
         et = ds.createVariable("elapsed_time", "f8", ("time",))
         et.setncatts({"long_name": "simulated time since the start of the run", "units": "s"})
         et[0] = t
-        lv = ds.createVariable("lost_particles", "i8", ("time",))
-        lv.setncatts({"long_name": "fluid particles removed from the run since its start (they left the domain box)",
-                      "units": "1"})
-        lv[0] = int(meta.get("lost_particles", 0))
         pv = ds.createVariable("particle", "i8", ("particle",))
         pv.setncatts({"long_name": "particle id", "cf_role": "trajectory_id"})
         pv[:] = np.asarray(state.pid)[order]
