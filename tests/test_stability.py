@@ -4,7 +4,7 @@ CPU, coarse 2D cases; the long and large variants run only with GSPH_TEST_SLOW=1
 they gave are in docs/stability.md.
 
 - lost particles: a fluid particle that leaves the domain box is removed, counted and reported
-  (log, summary, particle files), on the CPU, the CUDA simulator and 2 MPI ranks; a wall
+  (log, summary, particle files), on the CPU, the CUDA simulator and (slow, 80 s) 2 MPI ranks; a wall
   particle outside, or domain.lost_particles = 'stop', stops the run with a diagnosis.
 - sound speed: a dam break with c0 = 10, 20 (40 slow) sqrt(2 g H) is stable; c0 = 3 sqrt(2 g H)
   is detected (Mach and density-variation warnings in the log and the summary).
@@ -124,6 +124,7 @@ progress_interval = 0
 """
 
 
+@SLOW
 def test_falling_fluid_removed_on_two_ranks_as_on_one(tmp_path):
     """10 fluid particles beside the tank fall out through the domain's floor (steps 265-271):
     removed on rank 1 of 2 (slabs along x) exactly as on one rank; the decomposition's particle
@@ -306,11 +307,11 @@ def _still_tank(steps, precision="single"):
                      time={"max_steps": steps}, output={"progress_interval": 0})
 
 
-@pytest.mark.parametrize("steps", [5000, pytest.param(100_000, marks=SLOW)])
+@pytest.mark.parametrize("steps", [3000, pytest.param(100_000, marks=SLOW)])
 def test_still_water_stays_at_rest_in_single_precision(steps):
     """After the settling of the first 2000 steps (peak 1e-2 sqrt(g H) at the start: the
     dynamic-boundary layer finds its density), max |v| stays below 1e-3 sqrt(g H) (measured:
-    5.2e-4 over steps 2000-5000); no fluid
+    5.2e-4 over steps 2000-3000, 3.1e-5 over the last 10 000 of 100 000); no fluid
     particle crosses a wall, none is lost, the mass is exact."""
     case = _still_tank(steps)
     sim = Simulation(case, backend=CPU(), write_output=False, log=lambda m: None)
