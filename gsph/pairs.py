@@ -440,7 +440,8 @@ def make_cell_coordinate(F, jit=_plain):
 def make_cell_of(phys, jit=_plain):
     """Cell index of particle i (x fastest), clamped into the grid (a slab of the global grid
     under MPI, see gsph.grid.Grid.slab): a particle outside the domain box is caught by the
-    health check at the end of the step that moved it there. Along a periodic axis a particle
+    health check at the end of the step that moved it there (a fluid one is removed, a wall one
+    stops the run). Along a periodic axis a particle
     that left the box re-enters on the other side: its position is wrapped here, before the
     cell sort."""
     U0 = np.uint32(0); U1 = np.uint32(1); U2 = np.uint32(2)

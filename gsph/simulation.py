@@ -27,7 +27,7 @@ from . import backend as backends
 from .case import Case, resolved_toml
 from .grid import Grid
 from .integrators import make_integrator
-from .pairs import PROBLEM_OUTSIDE, PROBLEM_LOST, make_params
+from .pairs import PROBLEM_OUTSIDE, make_params
 from .physics.record import Physics
 from .scene import build_scene
 

@@ -10,7 +10,9 @@ step, health check) and the output count only the owned ones.
 
 Per step (Simulation.sort): global columns -> (every balance_every steps) load balance ->
 migration -> halo copies -> sort -> owned mask and halo index lists. The global particle count
-and the total mass are checked at every balance check (every balance_every steps).
+and the total mass are checked at every balance check (every balance_every steps), less the
+fluid particles removed when they left the domain (Simulation.remove_lost: they stop being owned
+and the next migration drops them).
 """
 
 from __future__ import annotations
