@@ -380,6 +380,17 @@ class Simulation:
 
     def _stopped(self, msg, pid, quantity) -> SimulationError:
         ckpt = None
+        if self.write_output:
+            # the time series' buffered records were sampled after steps that passed the check:
+            # write them, so the files hold everything up to the failure (and nothing after it)
+            from .io.series import SeriesCallback
+
+            for cb in self.callbacks:
+                if isinstance(cb, SeriesCallback):
+                    try:
+                        cb.flush(self, patience=5.0)
+                    except Exception as exc:  # never hide the diagnosis behind an output error
+                        msg += f" (and the time series could not be flushed: {exc})"
         if self.sorted_at is None:
             msg += "; the initial state failed the check, so there is no good state to save"
         elif self.write_output:
