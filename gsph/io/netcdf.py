@@ -116,6 +116,10 @@ def write_particles(path, state, t: float, case, meta: dict) -> Path:
     p = B * ((rho / rho0) ** case.physics.gamma - 1.0)
     with netCDF4.Dataset(tmp, "w", format="NETCDF4") as ds:
         ds.setncatts(global_attributes(case, meta, "trajectory"))
+        # fluid particles removed up to this snapshot because they left the domain box
+        # (domain.lost_particles), and their mass
+        ds.setncatts({"lost_particles": np.int64(meta.get("lost_particles", 0)),
+                      "lost_fluid_mass": float(meta.get("lost_mass", 0.0))})
         ds.createDimension("time", None)
         ds.createDimension("particle", len(order))
         tv = ds.createVariable("time", "f8", ("time",))
