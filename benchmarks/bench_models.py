@@ -41,9 +41,12 @@ VARIANTS = {
     "diffusion fourtakas": ['physics.diffusion="fourtakas"'],
     "shepard factor": ["physics.shepard=true"],
     "density re-init shepard /30": ['physics.density_reinit="shepard"', "physics.reinit_every=30"],
+    "density re-init mls /30": ['physics.density_reinit="mls"', "physics.reinit_every=30"],
     "xsph 0.5": ["physics.xsph=0.5"],
     "boundary lennard_jones": ['physics.boundary="lennard_jones"'],
     "boundary monaghan_kajtar": ['physics.boundary="monaghan_kajtar"'],
+    "boundary mdbc": ['physics.boundary="mdbc"'],
+    "boundary mdbc free slip": ['physics.boundary="mdbc"', 'physics.wall_slip="free_slip"'],
     "free slip": ['physics.wall_slip="free_slip"'],
 }
 

@@ -9,7 +9,7 @@ log() { grep -v -i "warn" | tee -a "$OUT/$1"; }
 echo "== real-GPU tests"; GSPH_TEST_GPU=1 timeout 200 python3 -m pytest -q -x tests/test_gpu.py 2>&1 | tail -2 | log tests.log
 echo "== dambreak3d full step, phases"; timeout 120 python3 benchmarks/bench_dambreak3d.py --dp 0.004 --steps 1000 --phases \
   --integrator predictor_corrector --json "$OUT/bench_0.004.json" 2>&1 | log bench.log
-echo "== models"; timeout 200 python3 benchmarks/bench_models.py --dp 0.005 --steps 200 --json "$OUT/models.json" 2>&1 | tail -25 | log models.log
+echo "== models"; timeout 260 python3 benchmarks/bench_models.py --dp 0.005 --steps 200 --json "$OUT/models.json" 2>&1 | tail -28 | log models.log
 MPIEXEC=$(command -v mpiexec || find /tmp/site -name mpiexec -type f | head -1)
 echo "== 1 and 2 ranks on one GPU ($MPIEXEC)"
 for n in 1 2; do

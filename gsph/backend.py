@@ -45,6 +45,12 @@ class CPU:
         def run(n, *args):
             compiled(n, *args)
 
+        def warm(*args):
+            # compile for these argument types now (a launch over no particle)
+            compiled(0, *args)
+
+        run.warm = warm
+        run.dispatcher = compiled
         return run
 
     def to_device(self, a):
@@ -115,6 +121,11 @@ class CUDA:
             if n > 0:
                 compiled[(n + tpb - 1) // tpb, tpb](np.uint32(n), args)
 
+        def warm(*args):
+            # compile for these argument types now: one thread that does nothing (i >= n = 0)
+            compiled[1, 1](np.uint32(0), args)
+
+        run.warm = warm
         run.kernel = compiled
         return run
 

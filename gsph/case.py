@@ -89,10 +89,10 @@ class Physics(_Model):
     diffusion: Literal["none", "molteni", "ferrari", "fourtakas"] = Field("none", description="Density diffusion: none; Molteni-Colagrossi delta-SPH; Ferrari et al. (2009; delta multiplies Ferrari's term, which is delta = 1 in the paper); Fourtakas et al. (2019): Molteni-Colagrossi without its hydrostatic part.")
     delta: Annotated[float, Field(ge=0)] = Field(0.1, description="Density diffusion coefficient delta (dimensionless).")
     shepard: bool = Field(False, description="Divide the continuity and momentum sums by the Shepard factor gamma_i = sum_j W_ij m_j / rho_j (fluid particles). Off by default: on the 2D dam break it moved the front by under 0.3% and slightly away from the experiments (benchmarks/RESULTS.md).")
-    density_reinit: Literal["none", "shepard"] = Field("none", description="Density re-initialisation of the fluid every reinit_every steps: none, or the Shepard filter rho_i = sum_j m_j W_ij / sum_j V_j W_ij.")
+    density_reinit: Literal["none", "shepard", "mls"] = Field("none", description="Density re-initialisation of the fluid every reinit_every steps: none; shepard, the zeroth-order filter rho_i = sum_j m_j W_ij / sum_j V_j W_ij; mls, the first-order moving-least-squares filter (Dilts 1999, Colagrossi & Landrini 2003) rho_i = sum_j m_j W_ij (beta . p_ij), which reproduces a linear density field (a hydrostatic column) exactly; Shepard where its matrix is ill-conditioned.")
     reinit_every: Annotated[int, Field(gt=0)] = Field(30, description="Steps between density re-initialisations.")
     xsph: Annotated[float, Field(ge=0, le=1)] = Field(0.0, description="XSPH velocity correction epsilon of the particle positions (0: off; 0.5 is usual).")
-    boundary: Literal["dynamic", "lennard_jones", "monaghan_kajtar"] = Field("dynamic", description="Boundary model: dynamic boundary particles (wall density from the continuity equation); lennard_jones: GPUSPH's repulsive walls (D ((r0/r)^12 - (r0/r)^6) / r^2); monaghan_kajtar: Monaghan & Kajtar (2009) repulsive walls. The repulsive walls take no part in the SPH sums.")
+    boundary: Literal["dynamic", "mdbc", "lennard_jones", "monaghan_kajtar"] = Field("dynamic", description="Boundary model: dynamic boundary particles (wall density from the continuity equation); mdbc: modified dynamic boundaries (English et al. 2021, as DualSPHysics): each wall particle's density is extrapolated to first order from the fluid around its ghost node (its mirror image across the wall surface), and the wall shows the fluid the no-slip or free-slip velocity extrapolated from there; the wall normals come from the tank and [[solids]] boxes (other walls stay dynamic); lennard_jones: GPUSPH's repulsive walls (D ((r0/r)^12 - (r0/r)^6) / r^2); monaghan_kajtar: Monaghan & Kajtar (2009) repulsive walls. The repulsive walls take no part in the SPH sums.")
     wall_slip: Literal["no_slip", "free_slip"] = Field("no_slip", description="Viscous coupling of the fluid with wall particles: no_slip (the viscosity model acts between fluid and walls, which move with their velocity) or free_slip (no viscous force from walls).")
     wall_strength: PositiveFloat | Literal["auto"] = Field("auto", description="Strength of the repulsive walls, m^2/s^2: Lennard-Jones D ('auto': 5 g H) or Monaghan-Kajtar K ('auto': 10 g H), H the fluid height.")
     wall_range: PositiveFloat | Literal["auto"] = Field("auto", description="Range of the repulsive walls, m: Lennard-Jones r0 or Monaghan-Kajtar d (support 2d); 'auto': dp.")
@@ -362,6 +362,9 @@ class Case(_Model):
             problems.append(f"domain.periodic: an axis is repeated in {self.domain.periodic!r}")
         if self.physics.nu is not None and self.physics.mu is not None:
             problems.append(f"physics: give nu ({self.physics.nu!r}) or mu ({self.physics.mu!r}), not both")
+        if self.physics.boundary == "mdbc" and self.tank is None and not self.solids:
+            problems.append("physics.boundary: 'mdbc' takes its wall normals from the [tank] and [[solids]] boxes, "
+                            "and this case has neither; use boundary = 'dynamic' for walls of [[geometry]] shapes")
         for k, f in enumerate(self.fluid):
             n = 1
             for a in range(d):

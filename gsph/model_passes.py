@@ -1,7 +1,9 @@
 """The passes of the model menu beside the force pass, launched only where the scene's `Physics`
-chose their model: the SPS strain-rate pass before every force pass, the XSPH position shift
-after every step, the Shepard density re-initialisation every N steps. A scene without these
-models compiles and launches none of them; the per-particle `aux` array is then one dummy column."""
+chose their model: the mDBC wall pass and the SPS strain-rate pass before every force pass, the
+XSPH position shift after every step, the Shepard or MLS density re-initialisation every N steps
+(compiled when the run is set up, so that the step that first runs it carries no compilation).
+A scene without these models compiles and launches none of them; the per-particle `aux` array
+is then one dummy column."""
 
 from __future__ import annotations
 
@@ -18,9 +20,13 @@ class ModelPasses:
         self.layout = pairs.aux_layout(phys)
         self.sps = phys.viscosity == "sps"
         self.xsph = bool(phys.xsph)
-        self.reinit = phys.density_reinit == "shepard"
+        self.reinit = phys.density_reinit != "none"
+        self.mdbc = phys.boundary == "mdbc"
         self.compiled = []
         b = backend
+        if self.mdbc:
+            self.launch_mdbc = b.launcher(pairs.make_mdbc_wall(phys, jit))
+            self.compiled.append("mdbc_walls")
         if self.sps:
             self.launch_strain = b.launcher(pairs.make_strain_particle(phys, jit))
             self.compiled.append("sps_strain")
@@ -28,30 +34,42 @@ class ModelPasses:
             self.launch_xsph = b.launcher(pairs.make_xsph_shift(phys, jit))
             self.compiled.append("xsph_shift")
         if self.reinit:
-            self.launch_shepard = b.launcher(pairs.make_shepard_density(phys, jit))
+            make = {"shepard": pairs.make_shepard_density, "mls": pairs.make_mls_density}[phys.density_reinit]
+            self.launch_reinit = b.launcher(make(phys, jit))
             self.launch_set_density = b.launcher(pairs.make_set_density(phys, jit))
-            self.compiled += ["shepard_density", "set_density"]
+            self.compiled += [f"{phys.density_reinit}_density", "set_density"]
 
     def workspace(self, ws):
         b = self.backend
         ws.aux = b.zeros((ws.n, self.layout["width"]), self.F)
         ws.reinit_every = 1
+        ws.reinit_count = 0   # re-initialisations run (the pass runs every reinit_every steps)
         ws.wgeo = b.zeros((1, 4), self.F)
         if self.reinit:
             ws.rho_buf = b.empty((ws.n,), self.F)
 
     def setup(self, ws, case, scene):
         """What the models take from the case: the re-initialisation interval and, for the
-        no-slip laminar walls, each wall particle's normal and depth (by particle id)."""
+        no-slip laminar walls and mDBC, each wall particle's normal and depth (by particle id).
+        The re-initialisation passes are compiled here for the workspace's arrays: launched
+        only every N steps, they would otherwise compile inside the N-th step."""
         ws.reinit_every = int(case.physics.reinit_every)
         if pairs.uses_wall_geometry(self.phys):
             ws.wgeo = self.backend.to_device(wall_geometry(case, scene.state).astype(self.F))
+        if self.reinit:
+            s = ws.state
+            self.launch_reinit.warm(s.posm, s.velr, s.kind, ws.cellid, ws.offset, ws.gridn, ws.prm,
+                                    ws.aux, ws.rho_buf)
+            self.launch_set_density.warm(s.velr, ws.rho_buf)
 
     def force_arrays(self, ws):
         """The model arrays the force pass reads after `prm`: aux, particle ids, wall geometry."""
         return ws.aux, ws.state.pid, ws.wgeo
 
     def before_forces(self, ws, posm, velr):
+        if self.mdbc:
+            self.launch_mdbc(ws.n, posm, velr, ws.state.kind, ws.offset, ws.gridn, ws.gridf, ws.prm,
+                             ws.state.pid, ws.wgeo, ws.aux)
         if self.sps:
             self.launch_strain(ws.n, posm, velr, ws.state.kind, ws.cellid, ws.offset, ws.gridn, ws.prm, ws.aux)
 
@@ -62,9 +80,10 @@ class ModelPasses:
         if self.xsph:
             self.launch_xsph(ws.n, s.posm, s.kind, ws.aux, self.F(dt))
         if self.reinit and step % ws.reinit_every == 0:
-            self.launch_shepard(ws.n, s.posm, s.velr, s.kind, ws.cellid, ws.offset, ws.gridn, ws.prm,
-                                ws.aux, ws.rho_buf)
+            self.launch_reinit(ws.n, s.posm, s.velr, s.kind, ws.cellid, ws.offset, ws.gridn, ws.prm,
+                               ws.aux, ws.rho_buf)
             self.launch_set_density(ws.n, s.velr, ws.rho_buf)
+            ws.reinit_count += 1
 
 
 def wall_geometry(case, state) -> np.ndarray:

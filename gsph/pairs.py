@@ -58,22 +58,25 @@ def aux_layout(phys):
     return {"tau": tau, "xsph": xsph, "width": width}
 
 
-def uses_wall_geometry(phys) -> bool:
+def uses_morris(phys) -> bool:
     """No-slip laminar viscosity with dynamic boundaries: Morris et al.'s (1997) extrapolated
     wall velocity, which needs each wall particle's normal and depth (`wgeo`, by particle id)."""
     return phys.viscosity in ("laminar", "sps") and phys.boundary == "dynamic" and phys.wall_slip == "no_slip"
 
 
-def make_gather(phys, body, jit=_plain):
-    """The neighbour loop, written once for every pass: calls
-    ``acc = body(ctx, j, rx, ry, rz, r2, posm, velr, kind, aux, acc)`` (aux: whatever the pass
-    passes through, an array or a tuple of arrays) for each neighbour j of
-    particle i inside the support (i itself excluded), with (rx, ry, rz) = x_i - x_j taken as
-    the minimum image across periodic faces, and returns the accumulated tuple `acc`.
+def uses_wall_geometry(phys) -> bool:
+    """The wall normals and depths (`wgeo`, by particle id): Morris' no-slip walls and mDBC."""
+    return uses_morris(phys) or phys.boundary == "mdbc"
 
-    Periodic axes (compile-time choices): the neighbour cells wrap around and a particle in a
-    wrapped cell is shifted by the domain length (prm lx, ly). The grid needs >= 3 cells along a
-    periodic axis (checked by the Simulation), so that no cell is visited twice."""
+
+def make_walk(phys, body, jit=_plain):
+    """The neighbour loop around a point, written once for every pass:
+    ``walk(xi, yi, zi, c, posm, velr, kind, aux, offset, gridn, prm, ctx, acc)`` calls
+    ``acc = body(ctx, j, rx, ry, rz, r2, posm, velr, kind, aux, acc)`` for each particle j
+    within the support of the point (xi, yi, zi) that lies in the cell c or the cells around
+    it, with (rx, ry, rz) = x_i - x_j (the minimum image across periodic faces); particles at
+    the point itself (r2 <= eps2) are left out. `make_gather` walks around a particle,
+    `make_gather_at` around any point (mDBC's ghost nodes)."""
     F = phys.float_type
     ZERO = F(0.0)
     U0 = np.uint32(0); U1 = np.uint32(1); U2 = np.uint32(2)
@@ -82,12 +85,10 @@ def make_gather(phys, body, jit=_plain):
     PX = bool(phys.periodic_x)
     PY = bool(phys.periodic_y)
 
-    def gather(i, posm, velr, kind, aux, cellid, offset, gridn, prm, ctx, acc):
+    def walk(xi, yi, zi, c, posm, velr, kind, aux, offset, gridn, prm, ctx, acc):
         support2 = prm[P_SUPPORT2]; eps2 = prm[P_EPS2]
-        xi = posm[i, U0]; yi = posm[i, U1]; zi = posm[i, U2]
         # unsigned division: no Python floor-division sign fix-ups
         unx = np.uint32(gridn[U0]); uny = np.uint32(gridn[U1])
-        c = np.uint32(cellid[i])
         rest = np.uint32(c // unx)
         cx = np.int32(c - rest * unx)
         cz_u = np.uint32(rest // uny)
@@ -152,6 +153,26 @@ def make_gather(phys, body, jit=_plain):
             zz = np.int32(zz + I1)
         return acc
 
+    return jit(walk)
+
+
+def make_gather(phys, body, jit=_plain):
+    """The neighbour loop of particle i, written once for every pass: calls
+    ``acc = body(ctx, j, rx, ry, rz, r2, posm, velr, kind, aux, acc)`` (aux: whatever the pass
+    passes through, an array or a tuple of arrays) for each neighbour j of
+    particle i inside the support (i itself excluded), with (rx, ry, rz) = x_i - x_j taken as
+    the minimum image across periodic faces, and returns the accumulated tuple `acc`.
+
+    Periodic axes (compile-time choices): the neighbour cells wrap around and a particle in a
+    wrapped cell is shifted by the domain length (prm lx, ly). The grid needs >= 3 cells along a
+    periodic axis (checked by the Simulation), so that no cell is visited twice."""
+    U0 = np.uint32(0); U1 = np.uint32(1); U2 = np.uint32(2)
+    walk = make_walk(phys, body, jit)
+
+    def gather(i, posm, velr, kind, aux, cellid, offset, gridn, prm, ctx, acc):
+        return walk(posm[i, U0], posm[i, U1], posm[i, U2], np.uint32(cellid[i]), posm, velr, kind,
+                    aux, offset, gridn, prm, ctx, acc)
+
     return jit(gather)
 
 
@@ -170,13 +191,15 @@ def make_force_particle(phys, jit=_plain):
     REPULSIVE = phys.boundary in ("lennard_jones", "monaghan_kajtar")
     NO_SLIP = phys.wall_slip == "no_slip"
     XSPH = bool(phys.xsph)
-    MORRIS = uses_wall_geometry(phys)
+    MORRIS = uses_morris(phys)
+    MDBC = phys.boundary == "mdbc"
     BETA_MAX = F(6.0)  # Morris et al. cap 1.5 for one wall layer; the DBC layers fill the support: up to 1 + 2.5 / 0.5
     lay = aux_layout(phys)
     T0 = np.uint32(lay["tau"]); X0 = np.uint32(lay["xsph"])
     T1 = np.uint32(T0 + 1); T2 = np.uint32(T0 + 2); T3 = np.uint32(T0 + 3); T4 = np.uint32(T0 + 4)
     T5 = np.uint32(T0 + 5); X1 = np.uint32(X0 + 1); X2 = np.uint32(X0 + 2)
     FLUID_K = np.uint8(FLUID)
+    WALL_K = np.uint8(WALL)
     w, dw = make_kernel(phys.kernel, F, jit)
     pressure = make_tait(F, phys.gamma, jit)
     visc = make_viscosity(phys.viscosity, F, jit)
@@ -278,6 +301,11 @@ def make_force_particle(phys, jit=_plain):
             # walls of a repulsive model are fixed and carry no SPH state
             acc[i, U0] = ZERO; acc[i, U1] = ZERO; acc[i, U2] = ZERO; acc[i, U3] = ZERO
             return
+        if MDBC and kind[i] == WALL_K:
+            if wgeo[np.uint32(pid[i]), U3] > ZERO:
+                # an mDBC wall particle: its density comes from its ghost node (the mDBC pass)
+                acc[i, U0] = ZERO; acc[i, U1] = ZERO; acc[i, U2] = ZERO; acc[i, U3] = ZERO
+                return
         mi = posm[i, U3]
         ui = velr[i, U0]; vi = velr[i, U1]; wi = velr[i, U2]; rhoi = velr[i, U3]
         inv_rho0 = prm[P_INV_RHO0]; B = prm[P_B]
@@ -395,6 +423,259 @@ def make_shepard_density(phys, jit=_plain):
     return jit(shepard_density)
 
 
+def make_mls_density(phys, jit=_plain):
+    """MLS density re-initialisation of fluid particle i into rho_out[i] (Dilts 1999; Colagrossi
+    & Landrini 2003; gsph.physics.correction): rho_i = sum_j m_j W_ij (beta . p_ij) with the
+    first-order correction beta = A^-1 e_1, A = sum_j V_j W_ij p_ij p_ij^T, p_ij = (1, x_ij / h),
+    i itself included; Shepard where A is ill-conditioned (walls copy their rho)."""
+    from .physics.correction import make_det3, make_det4, mls_det_limit
+
+    F = phys.float_type
+    ZERO = F(0.0)
+    U3 = np.uint32(3)
+    FLUID_K = np.uint8(FLUID)
+    REPULSIVE = phys.boundary in ("lennard_jones", "monaghan_kajtar")
+    THREE_D = phys.dim == 3
+    LIMIT = F(mls_det_limit(phys.kernel, phys.dim))
+    w, dw = make_kernel(phys.kernel, F, jit)
+    det3 = make_det3(F, jit)
+    det4 = make_det4(F, jit)
+
+    def body2(ctx, j, rx, ry, rz, r2, posm, velr, kind, aux, acc):
+        inv_h, wnorm = ctx
+        if REPULSIVE:
+            if kind[j] != FLUID_K:
+                return acc
+        mw = posm[j, U3] * wnorm * w(math.sqrt(r2) * inv_h)
+        vw = mw / velr[j, U3]
+        x = rx * inv_h; y = ry * inv_h
+        b0, b1, b2, a11, a12, a13, a22, a23, a33 = acc
+        return (b0 + mw, b1 + mw * x, b2 + mw * y, a11 + vw, a12 + vw * x, a13 + vw * y,
+                a22 + vw * x * x, a23 + vw * x * y, a33 + vw * y * y)
+
+    def body3(ctx, j, rx, ry, rz, r2, posm, velr, kind, aux, acc):
+        inv_h, wnorm = ctx
+        if REPULSIVE:
+            if kind[j] != FLUID_K:
+                return acc
+        mw = posm[j, U3] * wnorm * w(math.sqrt(r2) * inv_h)
+        vw = mw / velr[j, U3]
+        x = rx * inv_h; y = ry * inv_h; z = rz * inv_h
+        b0, b1, b2, b3, a11, a12, a13, a14, a22, a23, a24, a33, a34, a44 = acc
+        return (b0 + mw, b1 + mw * x, b2 + mw * y, b3 + mw * z,
+                a11 + vw, a12 + vw * x, a13 + vw * y, a14 + vw * z,
+                a22 + vw * x * x, a23 + vw * x * y, a24 + vw * x * z,
+                a33 + vw * y * y, a34 + vw * y * z, a44 + vw * z * z)
+
+    if THREE_D:
+        gather = make_gather(phys, jit(body3), jit)
+        zero = (ZERO,) * 14
+    else:
+        gather = make_gather(phys, jit(body2), jit)
+        zero = (ZERO,) * 9
+
+    def mls_density(i, posm, velr, kind, cellid, offset, gridn, prm, aux, rho_out):
+        rhoi = velr[i, U3]
+        if kind[i] != FLUID_K:
+            rho_out[i] = rhoi
+            return
+        s = gather(i, posm, velr, kind, aux, cellid, offset, gridn, prm, (prm[P_INV_H], prm[P_WNORM]), zero)
+        mw = posm[i, U3] * prm[P_WSELF]
+        vw = mw / rhoi
+        if THREE_D:
+            b0, b1, b2, b3, a11, a12, a13, a14, a22, a23, a24, a33, a34, a44 = s
+            a11 += vw; b0 += mw
+            # first row of the cofactors of the symmetric A
+            c1 = det3(a22, a23, a24, a23, a33, a34, a24, a34, a44)
+            c2 = -det3(a12, a23, a24, a13, a33, a34, a14, a34, a44)
+            c3 = det3(a12, a22, a24, a13, a23, a34, a14, a24, a44)
+            c4 = -det3(a12, a22, a23, a13, a23, a33, a14, a24, a34)
+            det = a11 * c1 + a12 * c2 + a13 * c3 + a14 * c4
+            if abs(det) >= LIMIT:
+                rho_out[i] = (c1 * b0 + c2 * b1 + c3 * b2 + c4 * b3) / det
+            else:
+                rho_out[i] = b0 / a11
+        else:
+            b0, b1, b2, a11, a12, a13, a22, a23, a33 = s
+            a11 += vw; b0 += mw
+            c1 = a22 * a33 - a23 * a23
+            c2 = a13 * a23 - a12 * a33
+            c3 = a12 * a23 - a13 * a22
+            det = a11 * c1 + a12 * c2 + a13 * c3
+            if abs(det) >= LIMIT:
+                rho_out[i] = (c1 * b0 + c2 * b1 + c3 * b2) / det
+            else:
+                rho_out[i] = b0 / a11
+
+    return jit(mls_density)
+
+
+def make_point_cell(phys, jit=_plain):
+    """point_cell(x, y, z, gridf, gridn): the cell (x fastest) of a point, clamped into the grid
+    (a slab of the global grid under MPI, see make_cell_of)."""
+    U0 = np.uint32(0); U1 = np.uint32(1); U2 = np.uint32(2); U3 = np.uint32(3); U4 = np.uint32(4)
+    F = phys.float_type
+    THREE_D = phys.dim == 3
+    I0 = np.int32(0); I1 = np.int32(1)
+    cell_coordinate = make_cell_coordinate(F, jit)
+
+    def point_cell(x, y, z, gridf, gridn):
+        nx = np.int32(gridn[U0]); ny = np.int32(gridn[U1]); nz = np.int32(gridn[U2])
+        fx = (x - gridf[0]) * gridf[3]
+        fy = (y - gridf[1]) * gridf[4]
+        cx = cell_coordinate(fx, np.int32(gridn[U4])) - np.int32(gridn[U3])
+        cx = np.int32(min(max(cx, I0), nx - I1))
+        cy = cell_coordinate(fy, ny)
+        cz = I0
+        if THREE_D:
+            cz = cell_coordinate((z - gridf[2]) * gridf[5], nz)
+        return np.uint32((cz * ny + cy) * nx + cx)
+
+    return jit(point_cell)
+
+
+def make_mdbc_wall(phys, jit=_plain):
+    """mDBC (English et al. 2021, as DualSPHysics; gsph.physics.correction): for wall particle i
+    with a normal n and depth d (wgeo, by particle id) the ghost node x_g = x_i + 2 d n lies in
+    the fluid, mirrored across the wall surface; the fluid around it gives the wall density
+    (first order, or Shepard where |det A| < 1e-3; rho0 without fluid; kept >= rho0 as the
+    dynamic walls are, so that walls never pull fluid in), written into velr[i, rho], and the
+    velocity the wall shows the fluid into velr[i, u v w] (as DualSPHysics does): no-slip -v_g,
+    free-slip v_g with its normal part reversed (v_g: the Shepard velocity at the ghost node).
+    Only fixed walls (kind 1: the tank and [[solids]] boxes, whose velocity is zero) with a
+    normal; other boundary particles stay dynamic boundaries."""
+    from .physics.correction import MDBC_DET_LIMIT, make_det3, make_det4
+
+    F = phys.float_type
+    ZERO = F(0.0); ONE = F(1.0); TWO = F(2.0)
+    U0 = np.uint32(0); U1 = np.uint32(1); U2 = np.uint32(2); U3 = np.uint32(3)
+    FLUID_K = np.uint8(FLUID)
+    WALL_K = np.uint8(WALL)
+    THREE_D = phys.dim == 3
+    PX = bool(phys.periodic_x)
+    PY = bool(phys.periodic_y)
+    NO_SLIP = phys.wall_slip == "no_slip"
+    LIMIT = F(MDBC_DET_LIMIT)
+    w, dw = make_kernel(phys.kernel, F, jit)
+    det3 = make_det3(F, jit)
+    det4 = make_det4(F, jit)
+    point_cell = make_point_cell(phys, jit)
+
+    # (rx, ry, rz) = x_g - x_j; grad_g W = fg (rx, ry, rz)
+    def body2(ctx, j, rx, ry, rz, r2, posm, velr, kind, aux, acc):
+        inv_h, wnorm, gnorm = ctx
+        if kind[j] != FLUID_K:
+            return acc
+        r = math.sqrt(r2)
+        q = r * inv_h
+        m = posm[j, U3]
+        mw = m * wnorm * w(q)
+        mg = m * gnorm * dw(q) / r
+        ir = ONE / velr[j, U3]
+        vw = mw * ir; vg = mg * ir
+        vfx = vg * rx; vfy = vg * ry
+        (b0, b1, b2, a11, a12, a13, a21, a22, a23, a31, a32, a33, su, sv) = acc
+        return (b0 + mw, b1 + mg * rx, b2 + mg * ry,
+                a11 + vw, a12 + rx * vw, a13 + ry * vw,
+                a21 + vfx, a22 + rx * vfx, a23 + ry * vfx,
+                a31 + vfy, a32 + rx * vfy, a33 + ry * vfy,
+                su + vw * velr[j, U0], sv + vw * velr[j, U1])
+
+    def body3(ctx, j, rx, ry, rz, r2, posm, velr, kind, aux, acc):
+        inv_h, wnorm, gnorm = ctx
+        if kind[j] != FLUID_K:
+            return acc
+        r = math.sqrt(r2)
+        q = r * inv_h
+        m = posm[j, U3]
+        mw = m * wnorm * w(q)
+        mg = m * gnorm * dw(q) / r
+        ir = ONE / velr[j, U3]
+        vw = mw * ir; vg = mg * ir
+        vfx = vg * rx; vfy = vg * ry; vfz = vg * rz
+        (b0, b1, b2, b3, a11, a12, a13, a14, a21, a22, a23, a24, a31, a32, a33, a34,
+         a41, a42, a43, a44, su, sv, sw) = acc
+        return (b0 + mw, b1 + mg * rx, b2 + mg * ry, b3 + mg * rz,
+                a11 + vw, a12 + rx * vw, a13 + ry * vw, a14 + rz * vw,
+                a21 + vfx, a22 + rx * vfx, a23 + ry * vfx, a24 + rz * vfx,
+                a31 + vfy, a32 + rx * vfy, a33 + ry * vfy, a34 + rz * vfy,
+                a41 + vfz, a42 + rx * vfz, a43 + ry * vfz, a44 + rz * vfz,
+                su + vw * velr[j, U0], sv + vw * velr[j, U1], sw + vw * velr[j, U2])
+
+    if THREE_D:
+        walk = make_walk(phys, jit(body3), jit)
+        zero = (ZERO,) * 23
+    else:
+        walk = make_walk(phys, jit(body2), jit)
+        zero = (ZERO,) * 14
+
+    def wrap(x, lo, hi):
+        if x >= hi:
+            return x - (hi - lo)
+        if x < lo:
+            return x + (hi - lo)
+        return x
+
+    wrap = jit(wrap)
+
+    def mdbc_wall(i, posm, velr, kind, offset, gridn, gridf, prm, pid, wgeo, aux):
+        if kind[i] != WALL_K:
+            return
+        p = np.uint32(pid[i])
+        d = wgeo[p, U3]
+        if not d > ZERO:
+            return
+        nx = wgeo[p, U0]; ny = wgeo[p, U1]; nz = wgeo[p, U2]
+        dx = TWO * d * nx; dy = TWO * d * ny; dz = TWO * d * nz   # ghost node - wall particle
+        xg = posm[i, U0] + dx; yg = posm[i, U1] + dy; zg = posm[i, U2] + dz
+        if PX:
+            xg = wrap(xg, gridf[0], gridf[6])
+        if PY:
+            yg = wrap(yg, gridf[1], gridf[7])
+        c = point_cell(xg, yg, zg, gridf, gridn)
+        ctx = (prm[P_INV_H], prm[P_WNORM], prm[P_GNORM])
+        s = walk(xg, yg, zg, c, posm, velr, kind, aux, offset, gridn, prm, ctx, zero)
+        rho0 = prm[P_RHO0]
+        rho = rho0
+        ug = ZERO; vg = ZERO; wg = ZERO
+        if THREE_D:
+            (b0, b1, b2, b3, a11, a12, a13, a14, a21, a22, a23, a24, a31, a32, a33, a34,
+             a41, a42, a43, a44, su, sv, sw) = s
+            if a11 > ZERO:
+                det = det4(a11, a12, a13, a14, a21, a22, a23, a24, a31, a32, a33, a34, a41, a42, a43, a44)
+                if abs(det) >= LIMIT:
+                    # Cramer: (rho_g, -grad rho) = A^-1 b
+                    rg = det4(b0, a12, a13, a14, b1, a22, a23, a24, b2, a32, a33, a34, b3, a42, a43, a44)
+                    gx = det4(a11, b0, a13, a14, a21, b1, a23, a24, a31, b2, a33, a34, a41, b3, a43, a44)
+                    gy = det4(a11, a12, b0, a14, a21, a22, b1, a24, a31, a32, b2, a34, a41, a42, b3, a44)
+                    gz = det4(a11, a12, a13, b0, a21, a22, a23, b1, a31, a32, a33, b2, a41, a42, a43, b3)
+                    # rho_b = rho_g + grad rho . (x_b - x_g) = (rg + (gx dx + gy dy + gz dz)) / det
+                    rho = (rg + gx * dx + gy * dy + gz * dz) / det
+                else:
+                    rho = b0 / a11
+                ug = su / a11; vg = sv / a11; wg = sw / a11
+        else:
+            (b0, b1, b2, a11, a12, a13, a21, a22, a23, a31, a32, a33, su, sv) = s
+            if a11 > ZERO:
+                det = det3(a11, a12, a13, a21, a22, a23, a31, a32, a33)
+                if abs(det) >= LIMIT:
+                    rg = det3(b0, a12, a13, b1, a22, a23, b2, a32, a33)
+                    gx = det3(a11, b0, a13, a21, b1, a23, a31, b2, a33)
+                    gy = det3(a11, a12, b0, a21, a22, b1, a31, a32, b2)
+                    rho = (rg + gx * dx + gy * dy) / det
+                else:
+                    rho = b0 / a11
+                ug = su / a11; vg = sv / a11
+        velr[i, U3] = max(rho, rho0)
+        if NO_SLIP:
+            velr[i, U0] = -ug; velr[i, U1] = -vg; velr[i, U2] = -wg
+        else:
+            vn = ug * nx + vg * ny + wg * nz
+            velr[i, U0] = ug - TWO * vn * nx; velr[i, U1] = vg - TWO * vn * ny; velr[i, U2] = wg - TWO * vn * nz
+
+    return jit(mdbc_wall)
+
+
 def make_set_density(phys, jit=_plain):
     U3 = np.uint32(3)
 
@@ -450,7 +731,7 @@ def make_cell_of(phys, jit=_plain):
     PY = bool(phys.periodic_y)
     I0 = np.int32(0); I1 = np.int32(1)
 
-    cell_coordinate = make_cell_coordinate(F, jit)
+    point_cell = make_point_cell(phys, jit)
 
     def wrap(x, lo, hi):
         if x >= hi:
@@ -461,25 +742,14 @@ def make_cell_of(phys, jit=_plain):
 
     wrap = jit(wrap)
 
-    U3 = np.uint32(3); U4 = np.uint32(4)
-
     def cell_of(i, posm, gridf, gridn, cellid):
-        nx = np.int32(gridn[U0]); ny = np.int32(gridn[U1]); nz = np.int32(gridn[U2])
         if PX:
             posm[i, U0] = wrap(posm[i, U0], gridf[0], gridf[6])
         if PY:
             posm[i, U1] = wrap(posm[i, U1], gridf[1], gridf[7])
-        fx = (posm[i, U0] - gridf[0]) * gridf[3]
-        fy = (posm[i, U1] - gridf[1]) * gridf[4]
         # the column in the global grid, then in this slab of it (gridn[3] = first column,
         # gridn[4] = columns of the global grid; 0 and nx without a decomposition)
-        cx = cell_coordinate(fx, np.int32(gridn[U4])) - np.int32(gridn[U3])
-        cx = np.int32(min(max(cx, I0), nx - I1))
-        cy = cell_coordinate(fy, ny)
-        cz = I0
-        if THREE_D:
-            cz = cell_coordinate((posm[i, U2] - gridf[2]) * gridf[5], nz)
-        cellid[i] = np.uint32((cz * ny + cy) * nx + cx)
+        cellid[i] = point_cell(posm[i, U0], posm[i, U1], posm[i, U2], gridf, gridn)
 
     return jit(cell_of)
 

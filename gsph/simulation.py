@@ -318,6 +318,7 @@ class Simulation:
         for name in ("posm", "velr", "acc"):
             setattr(state, name, np.ascontiguousarray(getattr(state, name), F))
         self.ws = self.kernels.workspace(state, self.grid, self.prm)
+        self.kernels.models.setup(self.ws, self.case, self.scene)
         self.t, self.step = float(attrs["t"]), int(attrs["step"])
         for k, v in json.loads(attrs.get("integrator", "{}")).items():
             setattr(self.integrator, k, v)

@@ -1,5 +1,6 @@
 """Single-precision hot kernels compiled to PTX (no GPU needed) hold no float64 arithmetic and
-no signed-index wraparound (`selp.b64`). Compiled in a subprocess: the test session itself runs
+no signed-index wraparound (`selp.b64`): the force kernel of each model choice, the mDBC wall
+pass and the MLS density pass. Compiled in a subprocess: the test session itself runs
 numba's CUDA simulator, which cannot emit PTX."""
 
 import json
@@ -10,7 +11,7 @@ import sys
 SCRIPT = r"""
 import json
 from gsph.physics.record import Physics
-from gsph.cuda.ptx import force_kernel_ptx, count_f64, count_wraparound, registers
+from gsph.cuda.ptx import force_kernel_ptx, model_pass_ptx, count_f64, count_wraparound, registers
 rows = []
 for p in (Physics(dim=3, precision="single", diffusion="molteni"),
           Physics(dim=2, precision="single", shepard=True, kernel="cubic_spline"),
@@ -25,6 +26,15 @@ for p in (Physics(dim=3, precision="single", diffusion="molteni"),
           Physics(dim=3, precision="single", viscosity="sps", wall_slip="free_slip")):
     ptx = force_kernel_ptx(p)
     rows.append(dict(physics=p.describe(), f64=count_f64(ptx), selp=count_wraparound(ptx), registers=registers(ptx)))
+# mDBC (force kernel and wall pass) and the MLS re-initialisation pass, 2D and 3D
+for name, p in (("forces", Physics(dim=3, precision="single", boundary="mdbc")),
+                ("mdbc", Physics(dim=3, precision="single", boundary="mdbc")),
+                ("mdbc", Physics(dim=2, precision="single", boundary="mdbc", wall_slip="free_slip", periodic_x=True)),
+                ("mls", Physics(dim=3, precision="single", density_reinit="mls")),
+                ("mls", Physics(dim=2, precision="single", density_reinit="mls", kernel="cubic_spline"))):
+    ptx = force_kernel_ptx(p) if name == "forces" else model_pass_ptx(name, p)
+    rows.append(dict(physics=f"{name} pass: " + p.describe(), f64=count_f64(ptx), selp=count_wraparound(ptx),
+                     registers=registers(ptx)))
 print(json.dumps(rows))
 """
 

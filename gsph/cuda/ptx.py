@@ -80,3 +80,28 @@ def registers(ptx: str, arch: str = "sm_90") -> int | None:
             return None
         ptx = re.sub(r"^\.version [\d.]+", f".version {old.group(1)}", ptx, count=1, flags=re.M)
     return None
+
+
+def model_pass_ptx(name, phys, cc=(9, 0)) -> str:
+    """PTX of a pass of the model menu: 'mdbc' (the mDBC wall pass), 'mls' or 'shepard' (the
+    density re-initialisation)."""
+    from numba import cuda, types
+
+    from ..backend import per_particle_kernel
+    from .. import pairs
+
+    _compile_only_device(cc)
+    fast = phys.precision == "single"
+    jit = lambda fn: cuda.jit(device=True, fastmath=fast)(fn)  # noqa: E731
+    F = phys.float_type
+    Fs = types.float32 if F is np.float32 else types.float64
+    f2 = Fs[:, ::1]
+    u32 = types.uint32[::1]
+    if name == "mdbc":
+        fn = pairs.make_mdbc_wall(phys, jit)
+        args = (f2, f2, types.uint8[::1], u32, u32, Fs[::1], Fs[::1], types.int64[::1], f2, f2)
+    else:
+        fn = {"mls": pairs.make_mls_density, "shepard": pairs.make_shepard_density}[name](phys, jit)
+        args = (f2, f2, types.uint8[::1], u32, u32, u32, Fs[::1], f2, Fs[::1])
+    ptx, _ = cuda.compile_ptx(per_particle_kernel(fn), (types.uint32, types.Tuple(args)), cc=cc, fastmath=fast)
+    return ptx

@@ -2,6 +2,9 @@
 
 dynamic          Dynamic boundary particles (Crespo et al. 2007): wall particles take part in the
                  SPH sums, carry a density from the continuity equation and a Tait pressure.
+mdbc             Modified dynamic boundaries (English et al. 2021): the wall density extrapolated
+                 from the fluid around a ghost node (gsph.pairs.make_mdbc_wall,
+                 gsph.physics.correction).
 lennard_jones    GPUSPH's repulsive walls (Monaghan 1994): a wall particle k pushes a fluid
                  particle a within r0 with a_a = D ((r0/r)^12 - (r0/r)^6) x_ak / r^2; walls take
                  no part in the SPH sums (free slip unless the viscous coupling is on).
@@ -13,7 +16,7 @@ Both repulsive forces return the acceleration factor f with a_a = f x_ak (x_ak =
 
 import math
 
-BOUNDARY_MODELS = ("dynamic", "lennard_jones", "monaghan_kajtar")
+BOUNDARY_MODELS = ("dynamic", "mdbc", "lennard_jones", "monaghan_kajtar")
 REPULSIVE = ("lennard_jones", "monaghan_kajtar")
 SLIP = ("no_slip", "free_slip")
 

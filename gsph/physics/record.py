@@ -21,10 +21,10 @@ class Physics:
     viscosity: str = "artificial"      # artificial | laminar | sps | none
     diffusion: str = "none"            # none | molteni | ferrari | fourtakas
     shepard: bool = False
-    boundary: str = "dynamic"          # dynamic | lennard_jones | monaghan_kajtar
+    boundary: str = "dynamic"          # dynamic | mdbc | lennard_jones | monaghan_kajtar
     gamma: float = 7.0
     wall_slip: str = "no_slip"         # no_slip | free_slip: viscous coupling with wall particles
-    density_reinit: str = "none"       # none | shepard (a pass every N steps)
+    density_reinit: str = "none"       # none | shepard | mls (a pass every N steps)
     xsph: bool = False                 # XSPH velocity correction of the positions
     periodic_x: bool = False
     periodic_y: bool = False
