@@ -146,6 +146,7 @@ class Run(_Model):
 
 SHAPES = ("box", "rect", "disk", "cylinder", "cone", "sphere", "torus", "plane", "topography", "stl")
 SURFACE_SHAPES = ("rect", "disk", "plane", "topography")
+MAX_PLANES = 8   # analytic planes (compile-time count of the force kernel's plane loop)
 SHAPES_3D_ONLY = ("disk", "cylinder", "cone", "torus", "stl")
 # the parameters each shape needs (any of the alternatives) and may take
 SHAPE_PARAMS = {
@@ -219,8 +220,8 @@ class Geometry(_Model):
 
     shape: Literal["box", "rect", "disk", "cylinder", "cone", "sphere", "torus", "plane", "topography", "stl"] = Field(
         description="box (center+size or lo+hi), sphere (2D: circle), cylinder and cone (center of the base, axis local z), torus (center, axis local z), disk and rect (surfaces, normal local z, 2D rect: a segment with normal local y), plane (point, normal, clipped to lo..hi or the tank), topography (a DEM or x y z file), stl (a triangle mesh).")
-    fill: Literal["fluid", "walls", "solid"] = Field(
-        description="fluid: fluid particles inside; solid: boundary particles in the outer `layers` of the inside (an obstacle or a body); walls: boundary layers just outside a closed shape (a container) or behind a surface. Fluid is removed where solids and walls lie.")
+    fill: Literal["fluid", "walls", "solid", "analytic"] = Field(
+        description="fluid: fluid particles inside; solid: boundary particles in the outer `layers` of the inside (an obstacle or a body); walls: boundary layers just outside a closed shape (a container) or behind a surface; analytic (shape 'plane' only): no particles, an infinite plane that pushes the fluid with GPUSPH's Lennard-Jones plane force D ((r0/r)^12 - (r0/r)^6) / r along its normal within r0 of it (physics.wall_strength and wall_range, 'auto': 5 g H and dp/2, where the fluid starts; free slip). Fluid is removed where solids, walls and the half-space behind a plane lie.")
     name: str = Field("", description="Name of this piece (bodies, force output).")
     center: Vector | None = Field(None, description="Centre of the shape (cylinder, cone: of the base; stl: where the mesh's origin goes), m.")
     size: Vector | None = Field(None, description="box: edge lengths along its own axes; rect: side lengths (3D: 2 values, 2D: 1), m.")
@@ -394,6 +395,12 @@ class Case(_Model):
             if g.shape in SHAPES_3D_ONLY and d != 3:
                 problems.append(f"{at}.shape: {g.shape!r} exists in 3D only (domain.dim = {d}); in 2D use box, sphere (a circle), rect (a segment), plane or topography")
                 continue
+            if g.fill == "analytic":
+                if g.shape != "plane":
+                    problems.append(f"{at}.fill: 'analytic' is for shape 'plane' only (a plane with a repulsive force and no particles), got shape {g.shape!r}")
+                for p in ("lo", "hi", "motion", "floating"):
+                    if getattr(g, p) is not None:
+                        problems.append(f"{at}.{p}: an analytic plane is infinite and fixed; remove {p} (value {getattr(g, p)!r})")
             if g.fill == "fluid" and g.shape in SURFACE_SHAPES:
                 problems.append(f"{at}.fill: a {g.shape!r} is a surface with no inside to fill with fluid; fill = 'walls' or 'solid'")
             if g.layers == "full" and (g.fill != "solid" or g.shape in SURFACE_SHAPES):
@@ -434,7 +441,7 @@ class Case(_Model):
                 problems.append(f"{at}.radius: must be > 0")
             if g.normal is not None and not any(x != 0 for x in g.normal):
                 problems.append(f"{at}.normal: must be non-zero, got {g.normal!r}")
-            if g.shape == "plane" and (g.lo is None or g.hi is None) and self.tank is None:
+            if g.shape == "plane" and g.fill != "analytic" and (g.lo is None or g.hi is None) and self.tank is None:
                 problems.append(f"{at}: a plane needs a clip box lo+hi (or a [tank] to clip it to)")
             if g.file is not None and g.shape in ("topography", "stl"):
                 what = "STL" if g.shape == "stl" else "topography (DEM)"
@@ -478,6 +485,9 @@ class Case(_Model):
                 problems.append(f"{at}.axis: {z.axis!r} is not an axis of a {d}D case")
             if z.start == z.end:
                 problems.append(f"{at}: start and end must differ, got {z.start!r}")
+        n_planes = sum(g.fill == "analytic" for g in self.geometry)
+        if n_planes > MAX_PLANES:
+            problems.append(f"geometry: at most {MAX_PLANES} analytic planes (fill = 'analytic'), got {n_planes}")
         if problems:
             raise ValueError("; ".join(problems))
         return self

@@ -36,11 +36,17 @@ PARAM_NAMES = ("h", "inv_h", "wnorm", "gnorm", "support2", "eps2", "inv_rho0", "
                "alpha", "beta", "eta2", "delta_h_c0", "gx", "gy", "gz", "rho0", "wself",
                # the model menu: laminar 2 mu, SPS (C_s dp)^2 and 2/3 C_I dp^2, Fourtakas rho0/c0^2,
                # repulsive walls' strength and range, XSPH epsilon, periodic lengths along x and y
-               "two_mu", "smag", "blin", "hyd", "wall_k", "wall_r", "xsph_eps", "lx", "ly")
+               "two_mu", "smag", "blin", "hyd", "wall_k", "wall_r", "xsph_eps", "lx", "ly",
+               # analytic planes: strength and range of their Lennard-Jones force
+               "plane_k", "plane_r")
 P = {name: k for k, name in enumerate(PARAM_NAMES)}
 (P_H, P_INV_H, P_WNORM, P_GNORM, P_SUPPORT2, P_EPS2, P_INV_RHO0, P_B, P_C0, P_ALPHA, P_BETA,
  P_ETA2, P_DHC0, P_GX, P_GY, P_GZ, P_RHO0, P_WSELF,
- P_TWO_MU, P_SMAG, P_BLIN, P_HYD, P_WALL_K, P_WALL_R, P_XSPH, P_LX, P_LY) = range(len(PARAM_NAMES))
+ P_TWO_MU, P_SMAG, P_BLIN, P_HYD, P_WALL_K, P_WALL_R, P_XSPH, P_LX, P_LY,
+ P_PLANE_K, P_PLANE_R) = range(len(PARAM_NAMES))
+# after the named parameters: 6 numbers per analytic plane, a point of it and its unit normal
+# (towards the fluid): prm[P_PLANES + 6 k + 0..5] = (px, py, pz, nx, ny, nz)
+P_PLANES = len(PARAM_NAMES)
 
 # Layout of the grid description arrays.
 #   gridf = (lo_x, lo_y, lo_z, inv_cell_x, inv_cell_y, inv_cell_z, hi_x, hi_y, hi_z)
@@ -193,6 +199,10 @@ def make_force_particle(phys, jit=_plain):
     XSPH = bool(phys.xsph)
     MORRIS = uses_morris(phys)
     MDBC = phys.boundary == "mdbc"
+    PLANES = phys.planes > 0
+    NPLANES = np.uint32(phys.planes)
+    PBASE = np.uint32(P_PLANES); U6 = np.uint32(6); U4 = np.uint32(4); U5 = np.uint32(5)
+    plane_force = make_wall_force("lennard_jones", F, jit) if phys.planes else None
     BETA_MAX = F(6.0)  # Morris et al. cap 1.5 for one wall layer; the DBC layers fill the support: up to 1 + 2.5 / 0.5
     lay = aux_layout(phys)
     T0 = np.uint32(lay["tau"]); X0 = np.uint32(lay["xsph"])
@@ -334,6 +344,20 @@ def make_force_particle(phys, jit=_plain):
                 shep += mi / rhoi * prm[P_WSELF]
                 inv = ONE / shep
                 drho *= inv; ax *= inv; ay *= inv; az *= inv
+            if PLANES:
+                # analytic planes (GPUSPH's planes): a_i = f(d) d n within r0 of each plane,
+                # d the distance in front of it (a particle behind a plane is not pushed)
+                pk = prm[P_PLANE_K]; pr = prm[P_PLANE_R]
+                xi = posm[i, U0]; yi = posm[i, U1]; zi = posm[i, U2]
+                k = U0
+                while k < NPLANES:
+                    b = np.uint32(PBASE + k * U6)
+                    nx = prm[np.uint32(b + U3)]; ny = prm[np.uint32(b + U4)]; nz = prm[np.uint32(b + U5)]
+                    dist = (xi - prm[b]) * nx + (yi - prm[np.uint32(b + U1)]) * ny + (zi - prm[np.uint32(b + U2)]) * nz
+                    if dist > ZERO and dist < pr:
+                        f = plane_force(dist * dist, mi, mi, pk, pr) * dist
+                        ax += f * nx; ay += f * ny; az += f * nz
+                    k = np.uint32(k + U1)
             ax += prm[P_GX]; ay += prm[P_GY]; az += prm[P_GZ]
             if XSPH:
                 eps = prm[P_XSPH]
@@ -836,6 +860,20 @@ def make_params(case, phys) -> np.ndarray:
         smag=(p.sps_smagorinsky * dp) ** 2 if sps else 0.0,
         blin=2.0 / 3.0 * p.sps_blin * dp * dp if sps else 0.0,
         hyd=p.rho0 / (c0 * c0), wall_k=wall_k, wall_r=wall_r,
-        xsph_eps=p.xsph, lx=lengths[0], ly=lengths[1],
+        xsph_eps=p.xsph, lx=lengths[0], ly=lengths[1], plane_k=0.0, plane_r=dp,
     )
-    return np.array([values[k] for k in PARAM_NAMES], dtype=phys.float_type)
+    planes = []
+    if phys.planes:
+        gv = max(-case.gravity[case.vertical], 0.0) or math.sqrt(sum(x * x for x in case.gravity))
+        # D = 5 g H as GPUSPH; r0 = dp / 2: the fluid starts half a spacing in front of a plane
+        values["plane_k"], values["plane_r"] = 5.0 * gv * case.fluid_height, 0.5 * dp
+        if p.wall_strength != "auto":
+            values["plane_k"] = p.wall_strength
+        if p.wall_range != "auto":
+            values["plane_r"] = p.wall_range
+        for gm in case.geometry:
+            if gm.fill == "analytic":
+                n = np.asarray(gm.normal, float)
+                n = n / np.linalg.norm(n)
+                planes += list(gm.point) + [0.0] * (3 - phys.dim) + list(n) + [0.0] * (3 - phys.dim)
+    return np.array([values[k] for k in PARAM_NAMES] + planes, dtype=phys.float_type)

@@ -29,6 +29,7 @@ for p in (Physics(dim=3, precision="single", diffusion="molteni"),
 # mDBC (force kernel and wall pass) and the MLS re-initialisation pass, 2D and 3D
 for name, p in (("forces", Physics(dim=3, precision="single", boundary="mdbc")),
                 ("mdbc", Physics(dim=3, precision="single", boundary="mdbc")),
+                ("forces", Physics(dim=3, precision="single", planes=2)),
                 ("mdbc", Physics(dim=2, precision="single", boundary="mdbc", wall_slip="free_slip", periodic_x=True)),
                 ("mls", Physics(dim=3, precision="single", density_reinit="mls")),
                 ("mls", Physics(dim=2, precision="single", density_reinit="mls", kernel="cubic_spline"))):

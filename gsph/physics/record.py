@@ -28,6 +28,7 @@ class Physics:
     xsph: bool = False                 # XSPH velocity correction of the positions
     periodic_x: bool = False
     periodic_y: bool = False
+    planes: int = 0                    # analytic planes ([[geometry]] fill = "analytic"): a loop of this length
 
     @property
     def float_type(self):
@@ -47,7 +48,8 @@ class Physics:
                 f"diffusion {self.diffusion}, shepard {'on' if self.shepard else 'off'}, "
                 f"boundary {self.boundary} ({self.wall_slip.replace('_', '-')}), Tait gamma {self.gamma:g}, "
                 f"density re-init {self.density_reinit}, xsph {'on' if self.xsph else 'off'}, "
-                f"periodic {periodic or 'none'}")
+                f"periodic {periodic or 'none'}"
+                + (f", analytic planes {self.planes}" if self.planes else ""))
 
     @classmethod
     def from_case(cls, case) -> "Physics":
@@ -57,4 +59,5 @@ class Physics:
                    viscosity=p.viscosity, diffusion=p.diffusion, shepard=p.shepard,
                    boundary=p.boundary, gamma=float(p.gamma), wall_slip=p.wall_slip,
                    density_reinit=p.density_reinit, xsph=p.xsph > 0,
-                   periodic_x="x" in periodic, periodic_y="y" in periodic)
+                   periodic_x="x" in periodic, periodic_y="y" in periodic,
+                   planes=sum(g.fill == "analytic" for g in case.geometry))

@@ -113,7 +113,7 @@ def build_scene(case) -> Scene:
         walls.append(solid_box_shell(s.center, s.size, s.rotate_deg, dp, _layers(s.layers, case.auto_layers)))
     moving = []
     for gm, shape in pieces:
-        if gm.fill == "fluid":
+        if gm.fill in ("fluid", "analytic"):
             continue
         layers = None if gm.layers == "full" else _piece_layers(gm, case)
         if gm.fill == "solid":

@@ -59,8 +59,12 @@ def make_shape(g, case) -> G.Shape:
     if s == "rect":
         return G.Rect(d, g.size, g.center, R)
     if s == "plane":
-        lo = g.lo if g.lo is not None else case.tank.lo
-        hi = g.hi if g.hi is not None else case.tank.hi
+        if g.fill == "analytic" or (g.lo is None and case.tank is None):
+            # an analytic plane is infinite (it only removes the fluid behind it)
+            lo, hi = [-1e30] * d, [1e30] * d
+        else:
+            lo = g.lo if g.lo is not None else case.tank.lo
+            hi = g.hi if g.hi is not None else case.tank.hi
         return G.Plane(d, g.point, g.normal, lo, hi)
     if s == "topography":
         axes, z = read_topography(g.file, g.format, d)
