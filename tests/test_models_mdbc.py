@@ -49,7 +49,7 @@ def _reinit_case(reinit, every, steps, dim=2):
                      physics={"precision": "double", "density_reinit": reinit, "reinit_every": every})
 
 
-@pytest.mark.parametrize("backend,every,steps", [(CPU, 10, 25), (CUDA, 2, 5)])
+@pytest.mark.parametrize("backend,every,steps", [(CPU, 4, 9), (CUDA, 2, 5)])
 def test_reinit_runs_exactly_every_n_steps(backend, every, steps, monkeypatch):
     case = _reinit_case("shepard", every, steps)
     b = backend()

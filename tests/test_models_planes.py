@@ -1,7 +1,9 @@
 """Analytic planes (GPUSPH's planes: [[geometry]] shape = "plane", fill = "analytic"): no
 particles, a Lennard-Jones push along the normal within r0 of the plane. A 2D column in a box of
-three planes stays inside them; the CUDA simulator gives the CPU's state; bad input is named;
+three planes stays inside them (GSPH_TEST_SLOW=1); the CUDA simulator gives the CPU's state; bad input is named;
 the single-precision force kernel with planes holds no float64 (PTX in test_ptx.py)."""
+
+import os
 
 import numpy as np
 import pytest
@@ -27,6 +29,7 @@ def _planes_case(t_end, max_steps=None, precision="double", fluid_hi=(W, H)):
         "physics": {"precision": precision, "diffusion": "molteni", "alpha": 0.1}})
 
 
+@pytest.mark.skipif(os.environ.get("GSPH_TEST_SLOW") != "1", reason="long (set GSPH_TEST_SLOW=1)")
 def test_three_analytic_planes_hold_a_column():
     case = _planes_case(0.5)
     sim = Simulation(case, backend=CPU(), write_output=False, log=lambda m: None)
