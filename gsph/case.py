@@ -90,10 +90,10 @@ class Physics(_Model):
     diffusion: Literal["none", "molteni", "ferrari", "fourtakas"] = Field("none", description="Density diffusion: none; Molteni-Colagrossi delta-SPH; Ferrari et al. (2009; delta multiplies Ferrari's term, which is delta = 1 in the paper); Fourtakas et al. (2019): Molteni-Colagrossi without its hydrostatic part.")
     delta: Annotated[float, Field(ge=0)] = Field(0.1, description="Density diffusion coefficient delta (dimensionless).")
     shepard: bool = Field(False, description="Divide the continuity and momentum sums by the Shepard factor gamma_i = sum_j W_ij m_j / rho_j (fluid particles). Off by default: on the 2D dam break it moved the front by under 0.3% and slightly away from the experiments (benchmarks/RESULTS.md).")
-    density_reinit: Literal["none", "shepard"] = Field("none", description="Density re-initialisation of the fluid every reinit_every steps: none, or the Shepard filter rho_i = sum_j m_j W_ij / sum_j V_j W_ij.")
+    density_reinit: Literal["none", "shepard", "mls"] = Field("none", description="Density re-initialisation of the fluid every reinit_every steps: none; shepard, the zeroth-order filter rho_i = sum_j m_j W_ij / sum_j V_j W_ij; mls, the first-order moving-least-squares filter (Dilts 1999, Colagrossi & Landrini 2003) rho_i = sum_j m_j W_ij (beta . p_ij), which reproduces a linear density field (a hydrostatic column) exactly; Shepard where its matrix is ill-conditioned.")
     reinit_every: Annotated[int, Field(gt=0)] = Field(30, description="Steps between density re-initialisations.")
     xsph: Annotated[float, Field(ge=0, le=1)] = Field(0.0, description="XSPH velocity correction epsilon of the particle positions (0: off; 0.5 is usual).")
-    boundary: Literal["dynamic", "lennard_jones", "monaghan_kajtar"] = Field("dynamic", description="Boundary model: dynamic boundary particles (wall density from the continuity equation); lennard_jones: GPUSPH's repulsive walls (D ((r0/r)^12 - (r0/r)^6) / r^2); monaghan_kajtar: Monaghan & Kajtar (2009) repulsive walls. The repulsive walls take no part in the SPH sums.")
+    boundary: Literal["dynamic", "mdbc", "lennard_jones", "monaghan_kajtar"] = Field("dynamic", description="Boundary model: dynamic boundary particles (wall density from the continuity equation); mdbc: modified dynamic boundaries (English et al. 2021, as DualSPHysics): each wall particle's density is extrapolated to first order from the fluid around its ghost node (its mirror image across the wall surface), and the wall shows the fluid the no-slip or free-slip velocity extrapolated from there; the wall normals come from the tank and [[solids]] boxes (other walls stay dynamic); lennard_jones: GPUSPH's repulsive walls (D ((r0/r)^12 - (r0/r)^6) / r^2); monaghan_kajtar: Monaghan & Kajtar (2009) repulsive walls. The repulsive walls take no part in the SPH sums.")
     wall_slip: Literal["no_slip", "free_slip"] = Field("no_slip", description="Viscous coupling of the fluid with wall particles: no_slip (the viscosity model acts between fluid and walls, which move with their velocity) or free_slip (no viscous force from walls).")
     wall_strength: PositiveFloat | Literal["auto"] = Field("auto", description="Strength of the repulsive walls, m^2/s^2: Lennard-Jones D ('auto': 5 g H) or Monaghan-Kajtar K ('auto': 10 g H), H the fluid height.")
     wall_range: PositiveFloat | Literal["auto"] = Field("auto", description="Range of the repulsive walls, m: Lennard-Jones r0 or Monaghan-Kajtar d (support 2d); 'auto': dp.")
@@ -148,6 +148,7 @@ class Run(_Model):
 
 SHAPES = ("box", "rect", "disk", "cylinder", "cone", "sphere", "torus", "plane", "topography", "stl")
 SURFACE_SHAPES = ("rect", "disk", "plane", "topography")
+MAX_PLANES = 8   # analytic planes (compile-time count of the force kernel's plane loop)
 SHAPES_3D_ONLY = ("disk", "cylinder", "cone", "torus", "stl")
 # the parameters each shape needs (any of the alternatives) and may take
 SHAPE_PARAMS = {
@@ -221,8 +222,8 @@ class Geometry(_Model):
 
     shape: Literal["box", "rect", "disk", "cylinder", "cone", "sphere", "torus", "plane", "topography", "stl"] = Field(
         description="box (center+size or lo+hi), sphere (2D: circle), cylinder and cone (center of the base, axis local z), torus (center, axis local z), disk and rect (surfaces, normal local z, 2D rect: a segment with normal local y), plane (point, normal, clipped to lo..hi or the tank), topography (a DEM or x y z file), stl (a triangle mesh).")
-    fill: Literal["fluid", "walls", "solid"] = Field(
-        description="fluid: fluid particles inside; solid: boundary particles in the outer `layers` of the inside (an obstacle or a body); walls: boundary layers just outside a closed shape (a container) or behind a surface. Fluid is removed where solids and walls lie.")
+    fill: Literal["fluid", "walls", "solid", "analytic"] = Field(
+        description="fluid: fluid particles inside; solid: boundary particles in the outer `layers` of the inside (an obstacle or a body); walls: boundary layers just outside a closed shape (a container) or behind a surface; analytic (shape 'plane' only): no particles, an infinite plane that pushes the fluid with GPUSPH's Lennard-Jones plane force D ((r0/r)^12 - (r0/r)^6) / r along its normal within r0 of it (physics.wall_strength and wall_range, 'auto': 5 g H and dp/2, where the fluid starts; free slip). Fluid is removed where solids, walls and the half-space behind a plane lie.")
     name: str = Field("", description="Name of this piece (bodies, force output).")
     center: Vector | None = Field(None, description="Centre of the shape (cylinder, cone: of the base; stl: where the mesh's origin goes), m.")
     size: Vector | None = Field(None, description="box: edge lengths along its own axes; rect: side lengths (3D: 2 values, 2D: 1), m.")
@@ -364,6 +365,9 @@ class Case(_Model):
             problems.append(f"domain.periodic: an axis is repeated in {self.domain.periodic!r}")
         if self.physics.nu is not None and self.physics.mu is not None:
             problems.append(f"physics: give nu ({self.physics.nu!r}) or mu ({self.physics.mu!r}), not both")
+        if self.physics.boundary == "mdbc" and self.tank is None and not self.solids:
+            problems.append("physics.boundary: 'mdbc' takes its wall normals from the [tank] and [[solids]] boxes, "
+                            "and this case has neither; use boundary = 'dynamic' for walls of [[geometry]] shapes")
         for k, f in enumerate(self.fluid):
             n = 1
             for a in range(d):
@@ -399,6 +403,12 @@ class Case(_Model):
             if g.shape in SHAPES_3D_ONLY and d != 3:
                 problems.append(f"{at}.shape: {g.shape!r} exists in 3D only (domain.dim = {d}); in 2D use box, sphere (a circle), rect (a segment), plane or topography")
                 continue
+            if g.fill == "analytic":
+                if g.shape != "plane":
+                    problems.append(f"{at}.fill: 'analytic' is for shape 'plane' only (a plane with a repulsive force and no particles), got shape {g.shape!r}")
+                for p in ("lo", "hi", "motion", "floating"):
+                    if getattr(g, p) is not None:
+                        problems.append(f"{at}.{p}: an analytic plane is infinite and fixed; remove {p} (value {getattr(g, p)!r})")
             if g.fill == "fluid" and g.shape in SURFACE_SHAPES:
                 problems.append(f"{at}.fill: a {g.shape!r} is a surface with no inside to fill with fluid; fill = 'walls' or 'solid'")
             if g.layers == "full" and (g.fill != "solid" or g.shape in SURFACE_SHAPES):
@@ -439,7 +449,7 @@ class Case(_Model):
                 problems.append(f"{at}.radius: must be > 0")
             if g.normal is not None and not any(x != 0 for x in g.normal):
                 problems.append(f"{at}.normal: must be non-zero, got {g.normal!r}")
-            if g.shape == "plane" and (g.lo is None or g.hi is None) and self.tank is None:
+            if g.shape == "plane" and g.fill != "analytic" and (g.lo is None or g.hi is None) and self.tank is None:
                 problems.append(f"{at}: a plane needs a clip box lo+hi (or a [tank] to clip it to)")
             if g.file is not None and g.shape in ("topography", "stl"):
                 what = "STL" if g.shape == "stl" else "topography (DEM)"
@@ -483,6 +493,9 @@ class Case(_Model):
                 problems.append(f"{at}.axis: {z.axis!r} is not an axis of a {d}D case")
             if z.start == z.end:
                 problems.append(f"{at}: start and end must differ, got {z.start!r}")
+        n_planes = sum(g.fill == "analytic" for g in self.geometry)
+        if n_planes > MAX_PLANES:
+            problems.append(f"geometry: at most {MAX_PLANES} analytic planes (fill = 'analytic'), got {n_planes}")
         if problems:
             raise ValueError("; ".join(problems))
         return self
