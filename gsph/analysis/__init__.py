@@ -8,8 +8,8 @@ objects (importing gsph.analysis registers it).
     g.gsph.setup(spin_up=20.0)
 """
 
-from .waves import (front_position, hm0, peak_period, runup_r2, seconds, setup, significant_height,
+from .waves import (along_flume, crest_times, front_position, harmonic, hm0, incident_reflected, peak_period, runup_r2, seconds, setup, significant_height,
                     spectrum, zero_crossing)
 
-__all__ = ["front_position", "hm0", "peak_period", "runup_r2", "seconds", "setup", "significant_height",
+__all__ = ["along_flume", "crest_times", "front_position", "harmonic", "incident_reflected", "hm0", "peak_period", "runup_r2", "seconds", "setup", "significant_height",
            "spectrum", "zero_crossing"]

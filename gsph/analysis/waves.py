@@ -12,9 +12,17 @@ there is one (seconds since the start of the run), else from `time` (datetime or
     significant_height(eta)       H1/3 of the zero-crossing waves
     runup_r2(runup)               R2%: the run-up exceeded by 2 % of the run-up maxima
     front_position(particles)     dam-break surge front: largest x of the connected fluid
+    harmonic(t, eta, omega)       complex amplitude of the first harmonic of a regular wave (least squares)
+    along_flume(x, a)             a(x) = a0 exp(-mu x) e^{-i k x} fitted to the harmonics of gauges
+                                  along a flume: generated amplitude a0, damping rate mu, wavenumber k
+    incident_reflected(x, a, k)   the same with a reflected wave (Mansard & Funke 1980 least squares, with
+                                  damping): incident a0, reflection coefficient, k, mu
+    crest_times(t, eta)           time of the crest of a single wave at each gauge (solitary waves)
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 import xarray as xr
@@ -200,6 +208,94 @@ def front_position(particles, axis: str = "x", max_gap: float | None = None):
     out = xr.DataArray(np.asarray(fronts), dims=("time",), coords=coords)
     out.attrs = {"long_name": f"surge front position along {axis}", "units": "m"}
     return out
+
+
+def harmonic(t, eta, omega: float, t0: float | None = None, t1: float | None = None) -> complex:
+    """Complex amplitude A of the first harmonic, eta ~ Re(A e^{i omega t}) + mean + second
+    harmonic, by least squares over t0 <= t < t1 (use a whole number of periods). |A| is the
+    amplitude (half the height of a linear wave), arg A the phase."""
+    t = np.asarray(t, float)
+    y = np.asarray(eta, float)
+    m = np.isfinite(y) & (t >= (-np.inf if t0 is None else t0)) & (t < (np.inf if t1 is None else t1))
+    tt, yy = t[m], y[m]
+    if len(tt) < 6:
+        raise ValueError(f"harmonic: need at least 6 samples in [{t0}, {t1}), got {len(tt)}")
+    w = omega * tt
+    basis = np.c_[np.ones_like(tt), np.cos(w), np.sin(w), np.cos(2 * w), np.sin(2 * w)]
+    c = np.linalg.lstsq(basis, yy, rcond=None)[0]
+    return complex(c[1], -c[2])
+
+
+def along_flume(x, amplitudes) -> dict:
+    """Fit a(x) = a0 exp(-mu x) exp(-i k x) to complex first-harmonic amplitudes at gauges x
+    along a flume (x from the paddle): log |a| linear in x (a0, mu: the generated amplitude
+    extrapolated to the paddle and the damping rate, 1/m) and the unwrapped phase linear in x
+    (k, 1/m: the wavelength is 2 pi / k). Returns a0, mu, k and the rms residuals."""
+    x = np.asarray(x, float)
+    a = np.asarray(amplitudes, complex)
+    if len(x) < 3 or len(x) != len(a):
+        raise ValueError(f"along_flume: need at least 3 gauges with one amplitude each, got {len(x)} and {len(a)}")
+    order = np.argsort(x)
+    x, a = x[order], a[order]
+    la = np.log(np.abs(a))
+    s_mu, la0 = np.polyfit(x, la, 1)
+    ph = np.unwrap(np.angle(a))
+    s_k, ph0 = np.polyfit(x, ph, 1)
+    return {"a0": float(np.exp(la0)), "mu": float(-s_mu), "k": float(-s_k),
+            "rms_log_a": float(np.sqrt(np.mean((la - (la0 + s_mu * x)) ** 2))),
+            "rms_phase": float(np.sqrt(np.mean((ph - (ph0 + s_k * x)) ** 2)))}
+
+
+def incident_reflected(x, amplitudes, k_guess: float, k_range: float = 0.1, mu_max: float | None = None,
+                       n: int = 201) -> dict:
+    """Mansard & Funke (1980) least squares with damping: complex first-harmonic amplitudes at
+    gauges x (from the paddle) fitted by a_i exp(-q x) + a_r exp(q x), q = mu + i k: a damped
+    incident wave and its reflection from the far end. k is searched within k_guess (1 +- k_range),
+    mu within [0, mu_max] (default 0.5 k_guess / (2 pi): half an e-fold per wavelength); a_i, a_r by
+    linear least squares. Returns a0 = |a_i| (at x = 0), kr = |a_r| / |a_i|, k, mu, rms."""
+    x = np.asarray(x, float)
+    a = np.asarray(amplitudes, complex)
+    if len(x) < 4 or len(x) != len(a):
+        raise ValueError(f"incident_reflected: need at least 4 gauges with one amplitude each, got {len(x)} and {len(a)}")
+    if mu_max is None:
+        mu_max = 0.5 * k_guess / math.pi
+    best = None
+    for k in np.linspace(k_guess * (1 - k_range), k_guess * (1 + k_range), n):
+        for mu in np.linspace(0.0, mu_max, 51):
+            q = mu + 1j * k
+            B = np.c_[np.exp(-q * x), np.exp(q * x)]
+            c = np.linalg.lstsq(B, a, rcond=None)[0]
+            r = float(np.sum(np.abs(B @ c - a) ** 2))
+            if best is None or r < best[0]:
+                best = (r, k, mu, c)
+    r, k, mu, c = best
+    return {"a0": float(abs(c[0])), "kr": float(abs(c[1]) / abs(c[0])), "k": float(k), "mu": float(mu),
+            "rms": float(math.sqrt(r / len(x)))}
+
+
+def crest_times(t, eta, fraction: float = 0.7):
+    """Crest time and height of a single wave (a solitary wave) in each column of eta (time,
+    gauge): the eta-weighted mean time of the samples around the maximum where eta is above
+    `fraction` of it (robust to the noise of a particle surface). Returns (times, heights)."""
+    t = np.asarray(t, float)
+    e = np.asarray(eta, float)
+    if e.ndim == 1:
+        e = e[:, None]
+    times, heights = [], []
+    for j in range(e.shape[1]):
+        y = np.where(np.isfinite(e[:, j]), e[:, j], -np.inf)
+        i = int(np.argmax(y))
+        top = y[i]
+        lo = i
+        while lo > 0 and y[lo - 1] > fraction * top:
+            lo -= 1
+        hi = i
+        while hi < len(y) - 1 and y[hi + 1] > fraction * top:
+            hi += 1
+        w = y[lo:hi + 1] - fraction * top
+        times.append(float(np.sum(t[lo:hi + 1] * w) / np.sum(w)) if np.sum(w) > 0 else float(t[i]))
+        heights.append(float(top))
+    return np.asarray(times), np.asarray(heights)
 
 
 @xr.register_dataarray_accessor("gsph")

@@ -1,0 +1,56 @@
+"""gsph.analysis.waves: first-harmonic fit, along-flume fit, crest times (synthetic series)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from gsph.analysis.waves import along_flume, crest_times, harmonic, incident_reflected
+
+
+def test_harmonic_recovers_amplitude_and_phase_beside_mean_and_second_harmonic():
+    om = 2 * math.pi / 1.3
+    t = np.arange(0.0, 5 * 1.3, 0.01)
+    y = 0.004 + 0.021 * np.cos(om * t + 0.7) + 0.006 * np.cos(2 * om * t - 0.2)
+    a = harmonic(t, y, om, 1.3, 4 * 1.3)
+    assert abs(abs(a) - 0.021) < 1e-9 and abs(np.angle(a) - 0.7) < 1e-9
+    with pytest.raises(ValueError, match="at least 6 samples"):
+        harmonic(t, y, om, 10.0, 11.0)
+
+
+def test_along_flume_recovers_a0_damping_and_wavenumber():
+    x = np.linspace(0.5, 2.0, 16)
+    a0, mu, k = 0.025, 0.17, 4.1
+    amps = a0 * np.exp(-mu * x) * np.exp(-1j * k * x + 0.3j)
+    fit = along_flume(x[::-1], amps[::-1])            # order does not matter; phases wrap
+    assert fit["a0"] == pytest.approx(a0, rel=1e-9) and fit["mu"] == pytest.approx(mu, rel=1e-9)
+    assert fit["k"] == pytest.approx(k, rel=1e-9) and fit["rms_phase"] < 1e-9
+    with pytest.raises(ValueError, match="at least 3 gauges"):
+        along_flume(x[:2], amps[:2])
+
+
+def test_crest_times_of_a_travelling_solitary_wave_with_noise():
+    rng = np.random.default_rng(1)
+    d, A, g = 0.2, 0.06, 9.81
+    c = math.sqrt(g * (d + A))
+    kk = math.sqrt(3 * A / (4 * d ** 3))
+    t = np.arange(0.0, 4.0, 0.005)
+    xs = np.array([0.5, 1.5, 2.5])
+    eta = np.stack([A / np.cosh(kk * (c * (t - 0.8) - x)) ** 2 for x in xs], axis=1)
+    eta += rng.normal(0.0, 0.002, eta.shape)           # a particle surface's noise
+    tc, a = crest_times(t, eta)
+    assert np.polyfit(tc, xs, 1)[0] == pytest.approx(c, rel=0.01)
+    assert np.all(np.abs(a / A - 1) < 0.15)
+    assert np.allclose(tc, 0.8 + xs / c, atol=0.01)
+
+
+def test_incident_reflected_separates_a_damped_wave_and_its_reflection():
+    x = np.linspace(0.5, 2.5, 21)
+    k, mu = 3.9, 0.12
+    q = mu + 1j * k
+    amps = 0.024 * np.exp(0.4j) * np.exp(-q * x) + 0.1 * 0.024 * np.exp(-1.1j) * np.exp(q * x)
+    fit = incident_reflected(x, amps, 4.0)
+    assert fit["a0"] == pytest.approx(0.024, rel=0.01) and fit["kr"] == pytest.approx(0.1, abs=0.005)
+    assert fit["k"] == pytest.approx(k, rel=0.002) and fit["mu"] == pytest.approx(mu, abs=0.01)
+    plain = along_flume(x, amps)                     # ignoring the reflection biases the fit
+    assert abs(plain["a0"] / 0.024 - 1) > abs(fit["a0"] / 0.024 - 1)
