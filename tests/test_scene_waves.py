@@ -128,7 +128,7 @@ def test_generated_height_against_biesel(kind):
 
 @SLOW
 @pytest.mark.slow
-@pytest.mark.xfail(reason="a0 / Biesel measured 0.92-1.06 depending on the flume and time window (docs/scenes.md)",
+@pytest.mark.xfail(reason="a0 / Biesel measured 0.91-1.06 depending on the flume and time window (docs/scenes.md)",
                    strict=False)
 @pytest.mark.parametrize("kind", ["piston", "flap"])
 def test_generated_height_within_5_percent(kind):
