@@ -24,7 +24,7 @@ for run in "verlet single" "predictor_corrector double"; do set -- $run
 done
 python3 benchmarks/time_to_solution.py --compare "$OUT/tts_0.0125_verlet_single.json" \
   "$OUT/tts_0.0125_predictor_corrector_double.json" 2>&1 | tee -a "$OUT/tts.log"
-echo "== model costs (mDBC, MLS, Shepard re-init)"; timeout $(left 90) python3 benchmarks/bench_models.py --dp 0.005 --steps 150 \
+[ "$(left 999)" -gt 120 ] && echo "== model costs (mDBC, MLS, Shepard re-init)" && timeout $(left 90) python3 benchmarks/bench_models.py --dp 0.005 --steps 150 \
   --only "boundary mdbc" "density re-init shepard /30" "density re-init mls /30" --json "$OUT/models.json" 2>&1 | q | tail -8 | tee "$OUT/models.log"
 B=$(( END - $(date +%s) - 20 )); echo "== validation ($B s)"
 [ "$B" -gt 60 ] && OUT="$OUT/validation" BUDGET=$B SPHERIC_DP=${SPHERIC_DP:-0.0125} bash validation/gpu_session.sh 2>&1 | tail -20
