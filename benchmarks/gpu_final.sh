@@ -12,10 +12,10 @@ left() { local l=$(( END - $(date +%s) )); [ "$l" -gt "$1" ] && echo "$1" || ech
 nvidia-smi --query-gpu=name,driver_version,memory.total,clocks.max.sm --format=csv,noheader | tee "$OUT/card.txt"
 git rev-parse --short HEAD 2>/dev/null | tee "$OUT/commit.txt"
 q() { grep -v -i warn; }
-echo "== CUDA C reference"; timeout $(left 110) python3 benchmarks/bench_force_reference.py --dp 0.004 --warm-steps 100 \
-  --json "$OUT/reference.json" 2>&1 | q | tail -30 | tee "$OUT/reference.log"
 echo "== verlet vs predictor-corrector"; timeout $(left 120) python3 benchmarks/bench_dambreak3d.py --dp 0.004 --steps 1000 \
   --integrator predictor_corrector verlet --phases --json "$OUT/bench_verlet.json" 2>&1 | q | tail -30 | tee "$OUT/bench_verlet.log"
+echo "== CUDA C reference"; timeout $(left 110) python3 benchmarks/bench_force_reference.py --dp 0.004 --warm-steps 100 \
+  --json "$OUT/reference.json" 2>&1 | q | tail -30 | tee "$OUT/reference.log"
 echo "== time to solution"; timeout $(left 110) python3 benchmarks/time_to_solution.py --dp 0.004 --integrator verlet \
   --backend cuda --json "$OUT/tts_0.004_verlet.json" 2>&1 | q | tail -3 | tee "$OUT/tts.log"
 for run in "verlet single" "predictor_corrector double"; do set -- $run
