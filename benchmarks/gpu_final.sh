@@ -10,7 +10,6 @@ export PYTHONUNBUFFERED=1 OMP_WAIT_POLICY=passive
 START=$(date +%s); END=$(( START + ${TOTAL_S:-570} ))
 left() { local l=$(( END - $(date +%s) )); [ "$l" -gt "$1" ] && echo "$1" || echo "$l"; }
 nvidia-smi --query-gpu=name,driver_version,memory.total,clocks.max.sm --format=csv,noheader | tee "$OUT/card.txt"
-git rev-parse --short HEAD 2>/dev/null | tee "$OUT/commit.txt"
 q() { grep -v -i warn; }
 echo "== verlet vs predictor-corrector"; timeout $(left 120) python3 benchmarks/bench_dambreak3d.py --dp 0.004 --steps 1000 \
   --integrator predictor_corrector verlet --phases --json "$OUT/bench_verlet.json" 2>&1 | q | tail -30 | tee "$OUT/bench_verlet.log"
