@@ -26,14 +26,12 @@ sys.path.insert(0, str(ROOT))
 
 from gsph.analysis.waves import front_of  # noqa: E402
 from gsph.backend import CPU, select  # noqa: E402
-from gsph.case import load_case  # noqa: E402
+from gsph.bench import make_case  # noqa: E402
 from gsph.simulation import Simulation  # noqa: E402
 
 
 def run(args) -> dict:
-    case = load_case(ROOT / "cases" / "dambreak3d.toml",
-                     [f"sph.dp={args.dp}", f'physics.precision="{args.precision}"',
-                      f'time.integrator="{args.integrator}"', f"time.t_end={args.t_end}", *args.set])
+    case = make_case("dambreak3d", args.dp, args.precision, args.integrator, [f"time.t_end={args.t_end}", *args.set])
     backend = CPU() if args.backend == "cpu" else select(args.backend)
     wall0 = time.perf_counter()
     sim = Simulation(case, backend=backend, write_output=False, log=lambda m: None)

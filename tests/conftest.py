@@ -33,3 +33,14 @@ def pytest_collection_modifyitems(config, items):
 @pytest.fixture
 def root():
     return ROOT
+
+
+@pytest.fixture
+def single_thread():
+    """Small runs: numba's parallel launches cost more than they save on a few hundred particles."""
+    import numba
+
+    n = numba.get_num_threads()
+    numba.set_num_threads(1)
+    yield
+    numba.set_num_threads(n)

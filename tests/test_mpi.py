@@ -238,28 +238,34 @@ TINY = DAMBREAK.replace("hi = [0.6, 0.4]", "hi = [0.3, 0.15]").replace("hi = [0.
     .replace('precision = "double"', 'precision = "single"')
 
 
+def simulator_two_ranks_and_one(tmp_path, text, steps=4):
+    """The case `text` on 2 ranks (mpirun) and on 1 rank (this process), CUDA backend in numba's
+    simulator: (the 2-rank result, the 1-rank state sorted by id, the case)."""
+    from gsph.backend import CUDA
+
+    case_path = tmp_path / "case.toml"
+    case_path.write_text(text)
+    out = tmp_path / "cuda2.npz"
+    env = mpi_env()
+    env["NUMBA_ENABLE_CUDASIM"] = "1"
+    cmd = [MPIRUN, "-n", "2", sys.executable, str(DRIVER), str(case_path), str(out), "--steps", str(steps),
+           "--backend", "cuda"]
+    proc = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, timeout=240)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    case = load_case(case_path)
+    sim = Simulation(case, backend=CUDA(0), write_output=False, log=lambda m: None)
+    sim.integrator.start(sim)
+    for _ in range(steps):
+        sim.advance()
+    return np.load(out), sim.host_state().sorted_by_id(), case
+
+
 @needs_mpirun
 def test_cuda_simulator_two_ranks_match_one_rank(tmp_path):
     """The CUDA path of the decomposition (device gathers and scatters, the atomic compaction,
     the masked reduction kernel) in numba's simulator, single precision, 136 particles."""
-    from gsph.backend import CUDA
-
-    case_path = tmp_path / "tiny.toml"
-    case_path.write_text(TINY)
-    out = tmp_path / "cuda2.npz"
-    env = mpi_env()
-    env["NUMBA_ENABLE_CUDASIM"] = "1"
-    cmd = [MPIRUN, "-n", "2", sys.executable, str(DRIVER), str(case_path), str(out), "--steps", "4", "--backend", "cuda"]
-    proc = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, timeout=240)
-    assert proc.returncode == 0, proc.stderr[-3000:]
-    res = np.load(out)
+    res, ref, case = simulator_two_ranks_and_one(tmp_path, TINY)
     assert list(res["bounds"]) == [0, 3, 8]           # two slabs, halos both ways
-    case = load_case(case_path)
-    sim = Simulation(case, backend=CUDA(0), write_output=False, log=lambda m: None)
-    sim.integrator.start(sim)
-    for _ in range(4):
-        sim.advance()
-    ref = sim.host_state().sorted_by_id()
     assert_same(ref, res, 1e-4 * case.sph.dp)
 
 
@@ -267,27 +273,11 @@ def test_cuda_simulator_two_ranks_match_one_rank(tmp_path):
 def test_cuda_simulator_periodic_ring_matches_one_rank(tmp_path):
     """The periodic ring on the CUDA path (slab flag and ghost columns read by the device cell
     and neighbour kernels), numba's simulator, single precision."""
-    from gsph.backend import CUDA
-
     tiny = (PERIODIC_X.replace("hi = [0.6, 0.3]", "hi = [0.3, 0.2]").replace("center = [0.3, -0.03]", "center = [0.15, -0.03]")
             .replace("size = [0.6, 0.06]", "size = [0.3, 0.06]").replace("hi = [0.6, 0.2]", "hi = [0.3, 0.08]")
             .replace("lo = [0.1, 0.2]\nhi = [0.2, 0.26]", "lo = [0.1, 0.08]\nhi = [0.16, 0.12]")
             .replace('precision = "double"', 'precision = "single"'))
-    case_path = tmp_path / "tiny_periodic.toml"
-    case_path.write_text(tiny)
-    out = tmp_path / "cuda_ring.npz"
-    env = mpi_env()
-    env["NUMBA_ENABLE_CUDASIM"] = "1"
-    cmd = [MPIRUN, "-n", "2", sys.executable, str(DRIVER), str(case_path), str(out), "--steps", "4", "--backend", "cuda"]
-    proc = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, timeout=240)
-    assert proc.returncode == 0, proc.stderr[-3000:]
-    res = np.load(out)
-    case = load_case(case_path)
-    sim = Simulation(case, backend=CUDA(0), write_output=False, log=lambda m: None)
-    sim.integrator.start(sim)
-    for _ in range(4):
-        sim.advance()
-    ref = sim.host_state().sorted_by_id()
+    res, ref, case = simulator_two_ranks_and_one(tmp_path, tiny)
     assert_same(ref, res, 1e-4 * case.sph.dp)
 
 

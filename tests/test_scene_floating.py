@@ -13,16 +13,6 @@ from gsph.scene.floating import RigidBody, mass_properties, quat_matrix
 from gsph.simulation import Simulation
 
 
-@pytest.fixture
-def single_thread():
-    import numba
-
-    n = numba.get_num_threads()
-    numba.set_num_threads(1)
-    yield
-    numba.set_num_threads(n)
-
-
 def _fl(**kw):
     from gsph.case import Floating
 

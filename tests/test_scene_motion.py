@@ -13,17 +13,6 @@ from gsph.scene.motion import (NB, biesel_flap, biesel_piston, body_numbers, mak
 from gsph.simulation import Simulation
 
 
-@pytest.fixture
-def single_thread():
-    """Small runs: numba's parallel launches cost more than they save on a few hundred particles."""
-    import numba
-
-    n = numba.get_num_threads()
-    numba.set_num_threads(1)
-    yield
-    numba.set_num_threads(n)
-
-
 def _motion(**kw):
     from gsph.case import Motion
 

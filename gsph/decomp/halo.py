@@ -19,6 +19,7 @@ import numpy as np
 from .ops import column_cells, ranges_of
 
 HALO_FIELDS = ("posm", "velr", "kind", "pid")
+OTHER_FACE = {"left": "right", "right": "left"}
 TAG_HALO, TAG_REFRESH = 302, 310   # + 0/1 by the face a message leaves through (+ 10 k per field)
 
 
@@ -56,10 +57,10 @@ class Halo:
     def __init__(self, dec):
         self.dec = dec
         r, p = dec.rank, dec.size
-        ring = bool(getattr(dec, "periodic", False))
+        ring = dec.periodic
         self.peer = {"left": r - 1 if r > 0 else (p - 1 if ring else None),
                      "right": r + 1 if r < p - 1 else (0 if ring else None)}
-        period = float(getattr(dec, "period", 0.0))
+        period = float(dec.period)
         # added to x of what this rank sends through a face
         self.shift = {"left": period if (ring and r == 0) else 0.0,
                       "right": -period if (ring and r == p - 1) else 0.0}
@@ -71,9 +72,6 @@ class Halo:
 
     def faces(self):
         return [f for f in ("left", "right") if self.peer[f] is not None]
-
-    def neighbours(self):
-        return [self.peer[f] for f in self.faces()]
 
     @staticmethod
     def _tag(base, sent_through):
@@ -116,12 +114,11 @@ class Halo:
         # before anything is written
         from mpi4py import MPI
 
-        other = {"left": "right", "right": "left"}
         reqs = [comm.Isend(send[f], dest=self.peer[f], tag=self._tag(TAG_HALO, f)) for f in self.faces()]
         bufs = {}
         for face in self.faces():
             # what arrives at my left face left its sender through its right face
-            tag = self._tag(TAG_HALO, other[face])
+            tag = self._tag(TAG_HALO, OTHER_FACE[face])
             status = MPI.Status()
             comm.Probe(source=self.peer[face], tag=tag, status=status)
             nbytes = status.Get_count(MPI.BYTE)
@@ -185,12 +182,11 @@ class Halo:
         specs = specs_of(arrays)
         if dec.cuda_aware:
             return self._refresh_device(arrays)
-        other = {"left": "right", "right": "left"}
         reqs, bufs, sends = [], {}, {}
         rb = row_bytes(specs)
         for face in faces:
             bufs[face] = np.empty(self.recv_idx[face][1] * rb, np.uint8)
-            reqs.append(comm.Irecv(bufs[face], source=self.peer[face], tag=self._tag(TAG_REFRESH, other[face])))
+            reqs.append(comm.Irecv(bufs[face], source=self.peer[face], tag=self._tag(TAG_REFRESH, OTHER_FACE[face])))
         for face in faces:
             idx, m = self.send_idx[face]
             rows = [ops.to_host(ops.gather(a, idx, m)) for a in arrays]
@@ -208,13 +204,12 @@ class Halo:
         """CUDA-aware MPI: the packed device buffers go to MPI as they are (one per field)."""
         dec = self.dec
         ops, comm, be = dec.ops, dec.comm, dec.backend
-        other = {"left": "right", "right": "left"}
         reqs, recv, keep = [], {}, []
         for face in self.faces():
             idx, m = self.recv_idx[face]
             recv[face] = [be.empty((m,) + tuple(a.shape[1:]), a.dtype) for a in arrays]
             for k, buf in enumerate(recv[face]):
-                reqs.append(comm.Irecv(buf, source=self.peer[face], tag=self._tag(TAG_REFRESH + 10 * k, other[face])))
+                reqs.append(comm.Irecv(buf, source=self.peer[face], tag=self._tag(TAG_REFRESH + 10 * k, OTHER_FACE[face])))
         be.synchronize()
         for face in self.faces():
             idx, m = self.send_idx[face]
