@@ -3,7 +3,7 @@
 # particles, steps, particle-steps/s, wall time, and one picture (particles coloured by speed at
 # t = 1 s). Run from the repository root after the device tool's wheel install. Everything that
 # comes back is in ${OUT:-out/gpusph_cases}/gpusph_cases.tar.gz (logs, summary.md, PNGs); the
-# particle files stay on the machine.
+# particle files are deleted.
 set -u
 OUT=${OUT:-out/gpusph_cases}; mkdir -p "$OUT/pics" "$OUT/logs"
 export PYTHONUNBUFFERED=1 OMP_WAIT_POLICY=passive
@@ -30,5 +30,5 @@ PY
   rm -rf "$d/particles" "$d/checkpoint"
 done
 cat "$OUT/summary.md"
-tar czf "$OUT/../gpusph_cases.tar.gz" -C "$OUT" . && mv "$OUT/../gpusph_cases.tar.gz" "$OUT/"
+T=$(mktemp -d); tar czf "$T/gpusph_cases.tar.gz" -C "$OUT" . && rm -rf "${OUT:?}"/* && mv "$T/gpusph_cases.tar.gz" "$OUT/"
 echo "== done after $(( $(date +%s) - START )) s"
