@@ -126,3 +126,52 @@ def test_floating_box_stays_afloat_upright(single_thread):
     h = sim.host_state()
     m = h.kind == 2
     assert np.allclose(h.posm[m, :2].mean(axis=0), rb.X[:2], atol=0.5 * 0.0125)
+
+
+def _drop_case(dp, t_end, gap, stack=False):
+    """A heavy 2D box (density 2000) released `gap` above the floor of a tank (with `stack`, a
+    second one, density 1500, released `gap` above the first); the small pool at the far end
+    reaches them after t = 0.3 s."""
+    H = 0.04
+    boxes = [{"name": "box", "shape": "box", "fill": "solid", "center": [0.45, 0.5 * H + gap],
+              "size": [0.08, H], "floating": {"density": 2000.0}}]
+    if stack:
+        boxes.append({"name": "top", "shape": "box", "fill": "solid", "center": [0.45, 1.5 * H + 2 * gap],
+                      "size": [0.06, H], "floating": {"density": 1500.0}})
+    return case_from_dict({
+        "schema_version": 1, "case": {"name": "drop2d"}, "domain": {"dim": 2},
+        "tank": {"lo": [0.0, 0.0], "hi": [0.6, 0.3]}, "fluid": [{"lo": [0.0, 0.0], "hi": [0.05, 0.03]}],
+        "geometry": boxes,
+        "sph": {"dp": dp}, "time": {"t_end": t_end}, "physics": {"precision": "double"}})
+
+
+def test_body_contact_force_same_on_both_backends():
+    """A body touching the floor: the contact (and fluid) sums agree on the CPU and in the CUDA
+    simulator, and the floor pushes the body up."""
+    case = _drop_case(0.02, 0.01, -0.004)           # pressed 0.2 dp into the floor's range
+    sums = []
+    for b in (backends.CPU(), backends.CUDA()):
+        sim = Simulation(case, backend=b, write_output=False, log=lambda m: None)
+        sim.sort()
+        mot = sim.callbacks[0]
+        sums.append(mot.forces.sums_per_body(sim, np.array([mot.rigid[0].X]))[0])
+    assert np.allclose(sums[0], sums[1], rtol=1e-9, atol=1e-9)
+    assert sums[0][1] > 0 and abs(sums[0][0]) < 1e-6 * sums[0][1]
+
+
+def test_heavy_body_rests_on_the_floor(single_thread):
+    """Issue 5, body-wall and body-body contact: a body of density 2000 dropped 2 dp onto a dry
+    floor comes to rest on it instead of falling through it (without contact the run stops when
+    the body's particles leave the domain), and a second body dropped on it rests on it."""
+    dp = 0.01
+    case = _drop_case(dp, 0.25, 2 * dp, stack=True)
+    sim = Simulation(case, backend=backends.CPU(), write_output=False, log=lambda m: None)
+    low, top = sim.callbacks[0].rigid[0], sim.callbacks[0].rigid[1]
+    sim.run(progress=False)
+    # resting: the lower box's centre within 0.5 dp of H / 2 above the floor, the upper one H
+    # above it (body-body contact), both at rest and not tilted
+    assert abs(low.X[1] - 0.02) < 0.5 * dp, low.X
+    assert abs(top.X[1] - low.X[1] - 0.04) < 0.5 * dp, (low.X, top.X)
+    for rb in (low, top):
+        assert np.linalg.norm(rb.V) < 0.02, rb.V
+        assert abs(rb.euler_deg()[2]) < 1.0

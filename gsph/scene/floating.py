@@ -15,8 +15,20 @@ Each step, after the integrator:
    velocities from (centre of mass, quaternion, velocity, angular velocity).
 
 The coupling is explicit (the body's force of step n moves it in step n + 1's positions); light
-bodies (density well below the fluid's) may need a smaller cfl. Not yet: contact between bodies
-and walls (a body is kept off a wall only by the fluid between them).
+bodies (density well below the fluid's) may need a smaller cfl.
+
+Contact: a body particle closer than dp to a wall particle (fixed or prescribed-moving) or to a
+particle of another floating body feels a frictionless normal spring-dashpot force
+f = mu (omega^2 (dp - r) - 2 zeta omega v_n) n (never attractive), where mu is the particle's
+share of its body's mass M / N (the reduced mass of both shares between two bodies, so momentum
+is exchanged exactly), omega = c0 / (4 cfl h) and zeta = 0.5: since dt <= cfl h / c0, omega dt <= 1/4
+and 2 zeta omega dt <= 1/4 per pair, which keeps the explicit update (the force of step n moves the
+body in step n + 1) stable with several contacts per particle; a stiffer spring (omega dt = 1/2,
+zeta = 0.3) kept a dropped box bouncing. Resting on the floor, a body sinks by about
+g N / (N_contact omega^2) into the contact range (about 0.2 dp estimated for DamBreakObjects' sphere at dp = 0.015; up to
+0.6 dp when the DamBreakObjects surge presses a body on the floor at dp = 0.03); the bodies stand on walls
+rather than falling through them when no fluid is in between (DamBreakObjects' cube and sphere
+before the surge arrives). No friction: the fluid's viscous pairs are the only tangential force.
 """
 
 from __future__ import annotations
@@ -31,7 +43,12 @@ from ..physics.kernels import make_kernel
 from ..physics.viscosity import make_viscosity
 
 FLUID = 0
+WALL = 1
 MOVING = 2
+ZETA = 0.5          # contact damping ratio per pair
+# columns of the per-particle body array bf: force (3), then the particle's body (index + 1, 0 if
+# not floating) and its share of the body's mass (0 if not floating: walls, gates, paddles)
+BF_BODY, BF_SHARE, BF_WIDTH = 3, 4, 5
 
 
 def mass_properties(shape, dp, dim, fl):
@@ -57,23 +74,49 @@ def mass_properties(shape, dp, dim, fl):
 
 
 def make_body_force(phys, jit=lambda f: f):
-    """body_force(i, posm, velr, kind, cellid, offset, gridn, prm, bf): force of the fluid on
-    particle i of a body (kind 2) into bf[i, 0:3]; other particles get zero."""
+    """body_force(i, posm, velr, kind, cellid, offset, gridn, prm, contact, bf): force of the
+    fluid, and of contact with walls and other bodies, on particle i of a body (kind 2) into
+    bf[i, 0:3]; other particles get zero. contact = (range dp, omega, zeta); bf[:, BF_BODY] and
+    bf[:, BF_SHARE] are set before the launch (FloatingForces.tag)."""
     from ..pairs import P_ALPHA, P_B, P_BETA, P_C0, P_ETA2, P_GNORM, P_H, P_INV_H, P_INV_RHO0, make_gather
 
     F = phys.float_type
-    ZERO = F(0.0)
+    ZERO = F(0.0); TWO = F(2.0)
     U0 = np.uint32(0); U1 = np.uint32(1); U2 = np.uint32(2); U3 = np.uint32(3)
+    UB = np.uint32(BF_BODY); US = np.uint32(BF_SHARE)
     VISCOSITY = phys.viscosity != "none"
     FLUID_K = np.uint8(FLUID); MOVING_K = np.uint8(MOVING)
     w, dw = make_kernel(phys.kernel, F, jit)
     pressure = make_tait(F, phys.gamma, jit)
     visc = make_viscosity(phys.viscosity, F, jit)
 
+    def contact_force(ctx, j, rx, ry, rz, r2, velr, kind, aux):
+        """Normal spring-dashpot force on i from wall or other-body particle j (zero if none)."""
+        rc, om, zeta, bi, mi_share = ctx[15], ctx[16], ctx[17], ctx[18], ctx[19]
+        if kind[j] == FLUID_K or r2 >= rc * rc:
+            return ZERO
+        mu = mi_share
+        if kind[j] == MOVING_K:
+            bj = aux[j, UB]
+            if bj == bi:
+                return ZERO                 # the same body
+            mj_share = aux[j, US]
+            if mj_share > ZERO:             # another floating body: the reduced mass
+                mu = mi_share * mj_share / (mi_share + mj_share)
+        r = math.sqrt(r2)
+        vn = ((ctx[2] - velr[j, U0]) * rx + (ctx[3] - velr[j, U1]) * ry + (ctx[4] - velr[j, U2]) * rz) / r
+        f = mu * (om * om * (rc - r) - TWO * zeta * om * vn)
+        if f <= ZERO:
+            return ZERO                     # contact never pulls
+        return f / r
+
+    contact_force = jit(contact_force)
+
     def pair(ctx, j, rx, ry, rz, r2, posm, velr, kind, aux, acc):
         if kind[j] != FLUID_K:
-            return acc
-        mi, pri, ui, vi, wi, rhoi, h, inv_h, gnorm, inv_rho0, B, c0, alpha, beta, eta2 = ctx
+            s = contact_force(ctx, j, rx, ry, rz, r2, velr, kind, aux)
+            return (acc[0] + s * rx, acc[1] + s * ry, acc[2] + s * rz)
+        mi, pri, ui, vi, wi, rhoi, h, inv_h, gnorm, inv_rho0, B, c0, alpha, beta, eta2 = ctx[:15]
         r = math.sqrt(r2)
         fgrad = gnorm * dw(r * inv_h) / r
         mj = posm[j, U3]; rhoj = velr[j, U3]
@@ -87,21 +130,46 @@ def make_body_force(phys, jit=lambda f: f):
     # the one neighbour walk of gsph.pairs (periodic faces and MPI slabs included)
     gather = make_gather(phys, jit(pair), jit)
 
-    def body_force(i, posm, velr, kind, cellid, offset, gridn, prm, bf):
+    def body_force(i, posm, velr, kind, cellid, offset, gridn, prm, contact, bf):
         bf[i, U0] = ZERO; bf[i, U1] = ZERO; bf[i, U2] = ZERO
         if kind[i] != MOVING_K:
             return
         rhoi = velr[i, U3]
         ctx = (posm[i, U3], pressure(rhoi, prm[P_INV_RHO0], prm[P_B]) / (rhoi * rhoi),
                velr[i, U0], velr[i, U1], velr[i, U2], rhoi, prm[P_H], prm[P_INV_H], prm[P_GNORM],
-               prm[P_INV_RHO0], prm[P_B], prm[P_C0], prm[P_ALPHA], prm[P_BETA], prm[P_ETA2])
+               prm[P_INV_RHO0], prm[P_B], prm[P_C0], prm[P_ALPHA], prm[P_BETA], prm[P_ETA2],
+               contact[U0], contact[U1], contact[U2], bf[i, UB], bf[i, US])
         fx, fy, fz = gather(i, posm, velr, kind, bf, cellid, offset, gridn, prm, ctx, (ZERO, ZERO, ZERO))
         bf[i, U0] = fx; bf[i, U1] = fy; bf[i, U2] = fz
 
     return jit(body_force)
 
 
+def contact_parameters(case, c0: float) -> np.ndarray:
+    """(range, omega, zeta) of the body contact force: range dp, omega = c0 / (4 cfl h)."""
+    return np.array([case.sph.dp, c0 / (4.0 * case.time.cfl * case.h), ZETA])
+
+
 _COMPILED: dict = {}
+
+
+def _cuda_tag():
+    @cuda.jit
+    def tag_kernel(kind, pid, refbody, pid0, nref, share, bf):
+        i = cuda.grid(1)
+        if i < kind.shape[0]:
+            b = 0
+            m = 0.0
+            if kind[i] == np.uint8(MOVING):
+                k = pid[i] - pid0
+                if k >= 0 and k < nref:
+                    m = share[refbody[k]]
+                    if m > 0.0:
+                        b = refbody[k] + 1
+            bf[i, BF_BODY] = b
+            bf[i, BF_SHARE] = m
+
+    return tag_kernel
 
 
 def _cuda_reduce():
@@ -214,21 +282,50 @@ class FloatingForces:
         self.launch = _COMPILED[key]
         self.backend = b
         self.F = F
-        self.bf = b.zeros((sim.ws.n, 4), F)
+        self.bf = b.zeros((sim.ws.n, BF_WIDTH), F)
         self.pid0, self.nref = pid0, nref
         self.refbody_host = refbody_host
         self.refbody = refbody_dev
         self.nb = nbodies
+        # each floating body's mass per particle (0: walls, gates and paddles do not yield)
+        share = np.zeros(nbodies, F)
+        for body in sim.scene.bodies:
+            if body.floating is not None:
+                share[body.index] = body.mass / body.count
+        self.share_host = share
+        self.share = b.to_device(share)
+        self.contact = b.to_device(contact_parameters(sim.case, sim.c0).astype(F))
         if b.name == "cuda":
+            self.tag_kernel = _cuda_tag()
             self.reduce_kernel = _cuda_reduce()
             self.sums = b.zeros((nbodies, 6), F)
             self.com = b.zeros((nbodies, 3), F)
 
+    def tag(self, sim):
+        """bf[:, BF_BODY] and bf[:, BF_SHARE] of every particle (the order changes at each sort)."""
+        ws, s = sim.ws, sim.ws.state
+        if self.bf.shape[0] < ws.n:
+            self.bf = self.backend.zeros((ws.n + ws.n // 8, BF_WIDTH), self.F)
+        if self.backend.name == "cuda":
+            n = ws.n
+            self.tag_kernel[(n + 127) // 128, 128](s.kind, s.pid, self.refbody, self.pid0, self.nref,
+                                                    self.share, self.bf)
+            return
+        n = ws.n
+        k = s.pid[:n].astype(np.int64) - self.pid0
+        ok = (s.kind[:n] == MOVING) & (k >= 0) & (k < self.nref)
+        body = np.where(ok, self.refbody_host[np.clip(k, 0, self.nref - 1)], 0)
+        m = np.where(ok, self.share_host[body], 0.0)
+        self.bf[:n, BF_BODY] = np.where(m > 0, body + 1, 0)
+        self.bf[:n, BF_SHARE] = m
+
     def sums_per_body(self, sim, com):
-        """(nbodies, 6): force and torque about com (nbodies, 3) of the fluid on each body."""
+        """(nbodies, 6): force and torque about com (nbodies, 3) of the fluid and of contact on
+        each body."""
         ws = sim.ws
         s = ws.state
-        self.launch(ws.n, s.posm, s.velr, s.kind, ws.cellid, ws.offset, ws.gridn, ws.prm, self.bf)
+        self.tag(sim)
+        self.launch(ws.n, s.posm, s.velr, s.kind, ws.cellid, ws.offset, ws.gridn, ws.prm, self.contact, self.bf)
         if self.backend.name == "cuda":
             self.sums.copy_to_device(np.zeros((self.nb, 6), self.F))
             self.com.copy_to_device(com.astype(self.F))
@@ -236,8 +333,9 @@ class FloatingForces:
             self.reduce_kernel[(n + 127) // 128, 128](s.posm, s.kind, s.pid, self.bf, self.refbody,
                                                        self.pid0, self.nref, self.com, self.sums)
             return self.sums.copy_to_host().astype(float)
-        m = s.kind == MOVING
-        k = s.pid[m] - self.pid0
+        n = ws.n
+        m = s.kind[:n] == MOVING
+        k = s.pid[:n][m] - self.pid0
         ok = (k >= 0) & (k < self.nref)
         idx = np.flatnonzero(m)[ok]
         body = self.refbody_host[k[ok]]
