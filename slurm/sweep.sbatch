@@ -9,7 +9,7 @@
 #   GSPH_DP="0.02 0.01" sbatch --array=0-1 slurm/sweep.sbatch cases/wavetank.toml   # a dp sweep alone
 # Every array task gets the same resources; submit the finest runs separately if they need
 # more GPUs or time (OUTPUT.md 5.4). A task stopped at the wall time (exit 85) is requeued and
-# runs its combination again from the start (sweep runs do not restart from checkpoints yet).
+# continues its combination from the newest checkpoint (its record then adds up the segments' cost).
 #SBATCH --job-name=gsph-sweep
 #SBATCH --array=0-3%2
 #SBATCH --nodes=1

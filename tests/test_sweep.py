@@ -278,3 +278,25 @@ def test_observed_order_and_the_report_of_a_sweep(tmp_path):
 
     assert "dynamic" in boundary_models()  # the slot reads the schema itself
     assert ("SLOT (filled automatically)" in text) == (not schema_has_mdbc())
+
+
+def test_requeued_array_task_continues_from_its_checkpoint(tank, tmp_path):
+    """A task stopped by its wall-time limit (exit 85, as SLURM requeues it) continues its
+    combination from the checkpoint when it runs again: the same steps and final state as a run
+    straight through, and the record adds up both segments."""
+    args = ["sweep", str(tank), "--vary", "physics.alpha=0.1", "--reference", "none", "--array-index", "0"]
+    straight, split = tmp_path / "straight", tmp_path / "split"
+    assert main(args + ["--out", str(straight)]) == 0
+    assert main(args + ["--out", str(split), "--set", "run.wall_time_limit=1e-9"]) == 85
+    first = json.loads((split / "run_000" / "sweep_run.json").read_text())
+    assert first["status"] == "stopped" and 0 < first["steps"]
+    assert main(args + ["--out", str(split)]) == 0
+    rec = json.loads((split / "run_000" / "sweep_run.json").read_text())
+    ref = json.loads((straight / "run_000" / "sweep_run.json").read_text())
+    assert rec["status"] == "ok" and rec["restarted_from_step"] == first["steps"] and rec["segments"] == 2
+    assert rec["steps"] == ref["steps"] and rec["t_reached"] == pytest.approx(ref["t_reached"], rel=1e-12)
+    a = sorted((straight / "run_000" / "particles").glob("particles_*.nc"))[-1]
+    b = sorted((split / "run_000" / "particles").glob("particles_*.nc"))[-1]
+    with xr.open_dataset(a) as da, xr.open_dataset(b) as db:
+        for v in ("x", "y", "u", "v", "rho"):
+            assert np.allclose(da[v].values, db[v].values, rtol=1e-10, atol=1e-12), v

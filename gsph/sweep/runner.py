@@ -65,9 +65,18 @@ def _card(be) -> str:
     return f"{desc}; {_cpu_model()}; {os.cpu_count()} cores"
 
 
+def _same_combination(a: list[str], b: list[str]) -> bool:
+    """Two runs' overrides name the same physics (run.* and output.* settings may differ)."""
+    keep = lambda o: sorted(x for x in o if not x.startswith(("run.", "output.")))  # noqa: E731
+    return keep(a) == keep(b)
+
+
 def run_one(plan: Plan, index: int, out_root, reference: str | None, backend: str | None = None,
-            comm=None, progress: bool = False, in_process: bool = False) -> dict[str, Any]:
-    """Run combination `index`, evaluate the reference, write and return its record."""
+            comm=None, progress: bool = False, in_process: bool = False, restart: bool = True) -> dict[str, Any]:
+    """Run combination `index`, evaluate the reference, write and return its record. With
+    `restart`, a combination whose last record says 'stopped' (wall time, SIGUSR1, SIGTERM: a
+    requeued array task) continues from its newest checkpoint, and the record's cost adds up the
+    segments."""
     from .. import backend as backends
     from ..case import load_case
     from ..simulation import Simulation, SimulationError
@@ -83,6 +92,14 @@ def run_one(plan: Plan, index: int, out_root, reference: str | None, backend: st
                            "dim": case.domain.dim, "dp": case.sph.dp, "h_over_dp": case.sph.h_over_dp,
                            "precision": case.physics.precision, "reference": reference or "",
                            "host_memory_scope": "process so far" if in_process else "this run"}
+    # a task requeued after a wall-time stop continues its combination from the checkpoint
+    prev = read_record(out_root, index) if restart else None
+    resume = None
+    if prev is not None and prev.get("status") == "stopped" and _same_combination(prev["overrides"], plan.overrides(index)):
+        from ..io.checkpoint import resolve_restart
+
+        found = resolve_restart("auto", rdir, 0 if comm is None else comm.Get_rank())
+        resume = None if found is None else found[0]
     device = 0
     if comm is not None and comm.Get_size() > 1:
         from ..decomp.comm import device_for_rank
@@ -97,6 +114,9 @@ def run_one(plan: Plan, index: int, out_root, reference: str | None, backend: st
     sim = None
     try:
         sim = Simulation(case, backend=be, comm=comm, log=(None if progress else (lambda m: None)))
+        if resume is not None:
+            sim.restore(resume)
+            rec["restarted_from_step"] = int(sim.step)
         sim.run(progress=progress, signals=comm is not None or not in_process)
         if sim.stop_reason is not None:
             status, message = "stopped", f"stopped by {sim.stop_reason} at t = {sim.t:.6g} s"
@@ -115,6 +135,14 @@ def run_one(plan: Plan, index: int, out_root, reference: str | None, backend: st
                     "particle_steps": float(st.steps) * n, "particle_steps_per_s": float(sps * n),
                     "steps_per_s": float(sps), "c0": float(sim.c0),
                     "dt_mean": float(st.dt_sum / st.steps) if st.steps else math.nan})
+        if resume is not None:
+            # the cost of the whole combination: this segment and the ones before the restart
+            rec["segments"] = prev.get("segments", 1) + 1
+            for k in ("steps", "wall_s", "setup_s", "first_step_s", "compute_s", "particle_steps"):
+                rec[k] = type(rec[k])(rec[k] + prev.get(k, 0))
+            if rec["compute_s"] > 0:
+                rec["particle_steps_per_s"] = rec["particle_steps"] / rec["compute_s"]
+                rec["steps_per_s"] = rec["steps"] / rec["compute_s"]
     rec["host_peak_bytes"] = int(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss) * 1024
     rec["device_bytes"] = None if used1 is None else int(used1 - (used0 or 0))
     rec["status"], rec["message"] = status, message
