@@ -27,6 +27,8 @@ sys.path.insert(0, str(ROOT))
 from gsph.analysis.waves import front_of  # noqa: E402
 from gsph.backend import CPU, select  # noqa: E402
 from gsph.bench import make_case  # noqa: E402
+from gsph.case_output import ForceOutput  # noqa: E402
+from gsph.io.forces import BodyForces  # noqa: E402
 from gsph.simulation import Simulation  # noqa: E402
 
 
@@ -37,14 +39,24 @@ def run(args) -> dict:
     sim = Simulation(case, backend=backend, write_output=False, log=lambda m: None)
     sim.integrator.start(sim)
     times, fronts = [], []
+    # the obstacle's force (gsph.io.forces, as forces.nc records it), every --force-sample s
+    recorder = BodyForces(case.model_copy(update={"output": case.output.model_copy(
+        update={"forces": ForceOutput(dt=args.force_sample, bodies=["obstacle"])})}))
+    recorder.build(sim)
+    f_times, forces = [], []
 
     def sample():
         s = sim.host_state()
         times.append(sim.t)
         fronts.append(front_of(s.posm[s.kind == 0, 0], 2.0 * case.sph.dp))
 
+    def sample_force():
+        f_times.append(sim.t)
+        forces.append(recorder.totals(sim)[0][0].tolist())
+
     sample()
-    next_t = args.sample
+    sample_force()
+    next_t, next_f = args.sample, args.force_sample
     first = None
     while sim.t < args.t_end - 1e-12:
         sim.advance()
@@ -54,6 +66,9 @@ def run(args) -> dict:
         if sim.t >= next_t - 1e-12:
             sample()
             next_t += args.sample
+        if sim.t >= next_f - 1e-12:
+            sample_force()
+            next_f += args.force_sample
     backend.synchronize()
     wall = time.perf_counter() - wall0
     n = sim.n_particles
@@ -63,7 +78,7 @@ def run(args) -> dict:
            "steps_wall_per_sim_s": (wall - first) / sim.t, "dt_mean": sim.t / sim.step,
            "ms_per_step": 1e3 * (wall - first) / max(sim.step - 1, 1),
            "particle_steps_per_s": n * (sim.step - 1) / max(wall - first, 1e-12),
-           "time": times, "front": fronts}
+           "time": times, "front": fronts, "force_time": f_times, "obstacle_force": forces}
     print(f"dambreak3d dp={args.dp} ({n} particles) {args.integrator} {args.precision} on {backend.describe()}: "
           f"t = {sim.t:.4f} s in {sim.step} steps, wall {wall:.1f} s ({first:.1f} s set-up and first step): "
           f"{out['wall_per_sim_s']:.1f} s per simulated s ({out['steps_wall_per_sim_s']:.1f} without set-up), "
@@ -84,6 +99,23 @@ def compare(a_path, b_path):
     print(f"front of {a_path} ({a['integrator']}, {a['precision']}, dp {a['dp']}) against {b_path} "
           f"({b['integrator']}, {b['precision']}, dp {b['dp']}): max |dx| = {d[k]:.4f} m = {d[k] / dp:.2f} dp "
           f"at t = {tb[ok][k]:.3f} s, mean {d.mean():.4f} m over {ok.sum()} samples")
+    if "obstacle_force" in a and "obstacle_force" in b:
+        # the obstacle's force along x, both smoothed over 0.02 s (the impact's acoustic spikes are
+        # not what a plot compares), against the reference's peak
+        def smooth(t, f):
+            t, f = np.asarray(t), np.asarray(f)[:, 0]
+            w = max(1, int(round(0.02 / np.median(np.diff(t)))))
+            return t, np.convolve(f, np.ones(w) / w, mode="same")
+
+        tb, fb = smooth(b["force_time"], b["obstacle_force"])
+        ta, fa = smooth(a["force_time"], a["obstacle_force"])
+        fa = np.interp(tb, ta, fa)
+        ok = tb <= min(ta[-1], tb[-1])
+        peak = np.abs(fb[ok]).max()
+        df = np.abs(fa[ok] - fb[ok])
+        print(f"obstacle force F_x (0.02 s mean): reference peak {peak:.3f} N, max |dF| = {df.max():.3f} N "
+              f"({100 * df.max() / peak:.1f} % of the peak) at t = {tb[ok][int(np.argmax(df))]:.3f} s, "
+              f"RMS {np.sqrt(np.mean(df ** 2)):.3f} N ({100 * np.sqrt(np.mean(df ** 2)) / peak:.1f} %)")
     return float(d[k])
 
 
@@ -95,6 +127,7 @@ def main(argv=None):
     ap.add_argument("--backend", default="cuda")
     ap.add_argument("--t-end", type=float, default=1.0)
     ap.add_argument("--sample", type=float, default=0.02)
+    ap.add_argument("--force-sample", type=float, default=0.002, help="interval of the obstacle force samples, s")
     ap.add_argument("--set", action="append", default=[], help="extra case overrides key=value")
     ap.add_argument("--json")
     ap.add_argument("--compare", nargs=2, metavar=("RUN", "REFERENCE"))

@@ -123,7 +123,7 @@ class ParticleOutput(_Model):
     dt: Annotated[float, Field(ge=0)] = Field(0.1, description="Interval of particle snapshots, s (0: only the first and the last).")
 
 
-from .case_output import (Checkpointing, FieldOutput, Gauge, GaugeOutput, MeanOutput,  # noqa: E402
+from .case_output import (Checkpointing, FieldOutput, ForceOutput, Gauge, GaugeOutput, MeanOutput,  # noqa: E402
                           OvertoppingSection, Probe, ProbeOutput, RunupGauge, TransectOutput, VTKOutput,
                           check_output)
 
@@ -138,6 +138,7 @@ class Output(_Model):
     fields: FieldOutput = Field(default_factory=FieldOutput, description="Eulerian grids interpolated from the particles (fields/fields_NNNNNN.nc).")
     mean: MeanOutput = Field(default_factory=MeanOutput, description="Wave-averaged output (mean.nc).")
     vtk: VTKOutput = Field(default_factory=VTKOutput, description="Particles for ParaView (vtk/particles_NNNNNN.vtu and particles.pvd).")
+    forces: ForceOutput = Field(default_factory=ForceOutput, description="Force and moment of the fluid on named solids and bodies (forces.nc).")
     flush_interval: Annotated[float, Field(ge=0)] = Field(10.0, description="Wall-clock seconds between flushes of the buffered time series to their files (0: after every sample).")
 
 

@@ -93,6 +93,11 @@ class VTKOutput(_Model):
     dt: NonNegative = Field(0.0, description="Interval of VTK particle files for ParaView, s (0: none).")
 
 
+class ForceOutput(_Model):
+    dt: PositiveFloat = Field(0.01, description="Sampling interval of forces.nc, s.")
+    bodies: list[Name] = Field(default_factory=list, description="Names of the pieces whose fluid force and moment forces.nc records: [[solids]] and [[geometry]] entries of boundary particles (fill 'solid' or 'walls'; fixed, moving or floating). Empty: no forces.nc.")
+
+
 class Checkpointing(_Model):
     every_steps: Annotated[int, Field(gt=0)] | None = Field(None, description="Write a checkpoint every this many steps.")
     wall_interval: PositiveFloat | None = Field(None, description="Write a checkpoint every this many wall-clock seconds.")
@@ -213,6 +218,15 @@ def check_output(case) -> list[str]:
         npoints = math.prod(int((r[1] - r[0]) / r[2] + 1e-9) + 1 for r in sizes)
         if npoints > 5e7:
             problems.append(f"output.fields: the grid holds {npoints} points (more than 5e7), use a coarser spacing")
+    pieces = [s.name for s in case.solids] + [g.name for g in case.geometry if g.fill in ("solid", "walls") and g.name]
+    for k, name in enumerate(out.forces.bodies):
+        if name not in pieces:
+            problems.append(f"output.forces.bodies.{k}: {name!r} is not the name of a solid or of a [[geometry]] piece of "
+                            f"boundary particles (fill 'solid' or 'walls'), allowed: {', '.join(map(repr, pieces)) or 'none in this case'}")
+        elif pieces.count(name) > 1:
+            problems.append(f"output.forces.bodies.{k}: {name!r} names {pieces.count(name)} pieces; give them distinct names")
+    if len(set(out.forces.bodies)) != len(out.forces.bodies):
+        problems.append(f"output.forces.bodies: repeated names in {out.forces.bodies!r}")
     if out.mean.spin_up is not None and not out.mean.spin_up < case.time.t_end:
         problems.append(f"output.mean.spin_up: {out.mean.spin_up!r} must be before time.t_end = {case.time.t_end!r}")
     grid = all(getattr(f, a) is not None for a in axes)

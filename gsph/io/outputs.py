@@ -9,6 +9,10 @@ def output_callbacks(case) -> list:
     from .vtk import VTKSnapshots
 
     out = series_callbacks(case)
+    if case.output.forces.bodies:
+        from .forces import BodyForces
+
+        out.append(BodyForces(case))
     if case.output.fields.dt > 0:
         out.append(Fields(case))
     if case.output.mean.spin_up is not None:

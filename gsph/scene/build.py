@@ -42,6 +42,8 @@ class Scene:
     fluid_volume: float
     bodies: list = field(default_factory=list)
     n_moving: int = 0
+    # named solids and geometry pieces of boundary particles: name -> (first id, count) (force output)
+    pieces: dict = field(default_factory=dict)
 
 
 def _layers(value, auto):
@@ -107,10 +109,17 @@ def build_scene(case) -> Scene:
     fluid, top = fluid[keep], top[keep]
 
     walls = []
+    named = []                 # (name, offset among the fixed walls, count)
+
+    def add_wall(pts, name=""):
+        if name:
+            named.append((name, sum(len(w) for w in walls), len(pts)))
+        walls.append(pts)
+
     if case.tank is not None:
-        walls.append(box_walls(case.tank.lo, case.tank.hi, dp, case.wall_layers, case.tank.open_top))
+        add_wall(box_walls(case.tank.lo, case.tank.hi, dp, case.wall_layers, case.tank.open_top))
     for s in case.solids:
-        walls.append(solid_box_shell(s.center, s.size, s.rotate_deg, dp, _layers(s.layers, case.auto_layers)))
+        add_wall(solid_box_shell(s.center, s.size, s.rotate_deg, dp, _layers(s.layers, case.auto_layers)), s.name)
     moving = []
     for gm, shape in pieces:
         if gm.fill in ("fluid", "analytic"):
@@ -125,7 +134,7 @@ def build_scene(case) -> Scene:
         if gm.motion is not None or gm.floating is not None:
             moving.append((gm, shape, pts))
         else:
-            walls.append(pts)
+            add_wall(pts, gm.name)
     wall = np.concatenate(walls) if walls else np.zeros((0, d))
     n_fixed = len(wall)
     bodies = []
@@ -172,8 +181,10 @@ def build_scene(case) -> Scene:
 
         reach_pos = np.concatenate([pos, swept_points([b for b in bodies if b.motion is not None], d, case.time.t_end, g)])
     lo, hi = domain_box(case, reach_pos)
+    pieces = {name: (len(fluid) + off, cnt) for name, off, cnt in named}
+    pieces.update({b.name: (b.pid_start, b.count) for b in bodies})
     return Scene(state=state, lo=lo, hi=hi, n_fluid=len(fluid), n_wall=len(wall),
-                 fluid_volume=len(fluid) * dp**d, bodies=bodies, n_moving=n_moving)
+                 fluid_volume=len(fluid) * dp**d, bodies=bodies, n_moving=n_moving, pieces=pieces)
 
 
 def _piece_layers(gm, case):

@@ -75,8 +75,9 @@ def mass_properties(shape, dp, dim, fl):
 
 def make_body_force(phys, jit=lambda f: f):
     """body_force(i, posm, velr, kind, cellid, offset, gridn, prm, contact, bf): force of the
-    fluid, and of contact with walls and other bodies, on particle i of a body (kind 2) into
-    bf[i, 0:3]; other particles get zero. contact = (range dp, omega, zeta); bf[:, BF_BODY] and
+    fluid, and of contact with walls and other bodies, on particle i of a body (kind 2, or any
+    boundary particle tagged bf[i, BF_BODY] < 0: gsph.io.forces) into bf[i, 0:3]; other particles
+    get zero. contact = (range dp, omega, zeta); bf[:, BF_BODY] and
     bf[:, BF_SHARE] are set before the launch (FloatingForces.tag)."""
     from ..pairs import P_ALPHA, P_B, P_BETA, P_C0, P_ETA2, P_GNORM, P_H, P_INV_H, P_INV_RHO0, make_gather
 
@@ -132,8 +133,8 @@ def make_body_force(phys, jit=lambda f: f):
 
     def body_force(i, posm, velr, kind, cellid, offset, gridn, prm, contact, bf):
         bf[i, U0] = ZERO; bf[i, U1] = ZERO; bf[i, U2] = ZERO
-        if kind[i] != MOVING_K:
-            return
+        if kind[i] != MOVING_K and bf[i, UB] >= ZERO:
+            return                          # (a negative tag: a fixed piece whose force is recorded)
         rhoi = velr[i, U3]
         ctx = (posm[i, U3], pressure(rhoi, prm[P_INV_RHO0], prm[P_B]) / (rhoi * rhoi),
                velr[i, U0], velr[i, U1], velr[i, U2], rhoi, prm[P_H], prm[P_INV_H], prm[P_GNORM],
@@ -174,9 +175,9 @@ def _cuda_tag():
 
 def _cuda_reduce():
     @cuda.jit
-    def reduce_kernel(posm, kind, pid, bf, refbody, pid0, nref, com, sums):
+    def reduce_kernel(posm, kind, pid, bf, refbody, pid0, nref, com, owned, use_owned, sums):
         i = cuda.grid(1)
-        if i < posm.shape[0] and kind[i] == np.uint8(MOVING):
+        if i < posm.shape[0] and kind[i] == np.uint8(MOVING) and (use_owned == 0 or owned[i] != 0):
             k = pid[i] - pid0
             if k >= 0 and k < nref:
                 b = refbody[k]
@@ -330,11 +331,16 @@ class FloatingForces:
             self.sums.copy_to_device(np.zeros((self.nb, 6), self.F))
             self.com.copy_to_device(com.astype(self.F))
             n = ws.n
+            # under MPI only the particles this rank owns (a halo copy is its owner's)
+            owned = ws.dd_owned if sim.decomp is not None else s.kind
             self.reduce_kernel[(n + 127) // 128, 128](s.posm, s.kind, s.pid, self.bf, self.refbody,
-                                                       self.pid0, self.nref, self.com, self.sums)
+                                                       self.pid0, self.nref, self.com, owned,
+                                                       np.int32(sim.decomp is not None), self.sums)
             return self.sums.copy_to_host().astype(float)
         n = ws.n
         m = s.kind[:n] == MOVING
+        if sim.decomp is not None:
+            m &= np.asarray(ws.dd_owned[:n]) != 0
         k = s.pid[:n][m] - self.pid0
         ok = (k >= 0) & (k < self.nref)
         idx = np.flatnonzero(m)[ok]
