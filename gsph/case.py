@@ -215,6 +215,7 @@ class Floating(_Model):
     inertia: Vector | None = Field(None, description="Principal moments of inertia about the centre of mass along the world axes at t = 0, kg m^2 (3D: [Ixx, Iyy, Izz], 2D: [Izz]); default: from the shape filled uniformly.")
     center_of_mass: Vector | None = Field(None, description="Centre of mass at t = 0, m; default: the centroid of the shape.")
     velocity: Vector | None = Field(None, description="Initial velocity, m/s (default at rest).")
+    release_time: Annotated[float, Field(ge=0)] = Field(0.0, description="Hold the body at its initial position until this time while the fluid settles around it (the start-up pressure waves of a weakly compressible fluid would kick it; DualSPHysics' FtPause), s; the fluid's force on it is summed throughout. Default 0: free from the start.")
 
 
 class Geometry(_Model):

@@ -26,6 +26,7 @@ from .physics.viscosity import make_laminar, make_sps_stress, make_viscosity
 
 FLUID = 0
 WALL = 1
+MOVING = 2
 
 
 def _plain(fn):
@@ -311,7 +312,7 @@ def make_force_particle(phys, jit=_plain):
             # walls of a repulsive model are fixed and carry no SPH state
             acc[i, U0] = ZERO; acc[i, U1] = ZERO; acc[i, U2] = ZERO; acc[i, U3] = ZERO
             return
-        if MDBC and kind[i] == WALL_K:
+        if MDBC and not fluid_i:
             if wgeo[np.uint32(pid[i]), U3] > ZERO:
                 # an mDBC wall particle: its density comes from its ghost node (the mDBC pass)
                 acc[i, U0] = ZERO; acc[i, U1] = ZERO; acc[i, U2] = ZERO; acc[i, U3] = ZERO
@@ -566,8 +567,10 @@ def make_mdbc_wall(phys, jit=_plain):
     dynamic walls are, so that walls never pull fluid in), written into velr[i, rho], and the
     velocity the wall shows the fluid into velr[i, u v w] (as DualSPHysics does): no-slip -v_g,
     free-slip v_g with its normal part reversed (v_g: the Shepard velocity at the ghost node).
-    Only fixed walls (kind 1: the tank and [[solids]] boxes, whose velocity is zero) with a
-    normal; other boundary particles stay dynamic boundaries."""
+    Fixed walls (kind 1: the tank and [[solids]] boxes, whose velocity is zero) with a normal,
+    and the particles of floating bodies (kind 2, normals from the shape turned with the body,
+    gsph.scene.floating): their density only, the velocity they show stays the body's own
+    (DualSPHysics' default slip mode for mDBC); other boundary particles stay dynamic."""
     from .physics.correction import MDBC_DET_LIMIT, make_det3, make_det4
 
     F = phys.float_type
@@ -575,6 +578,7 @@ def make_mdbc_wall(phys, jit=_plain):
     U0 = np.uint32(0); U1 = np.uint32(1); U2 = np.uint32(2); U3 = np.uint32(3)
     FLUID_K = np.uint8(FLUID)
     WALL_K = np.uint8(WALL)
+    MOVING_K = np.uint8(MOVING)
     THREE_D = phys.dim == 3
     PX = bool(phys.periodic_x)
     PY = bool(phys.periodic_y)
@@ -643,7 +647,8 @@ def make_mdbc_wall(phys, jit=_plain):
     wrap = jit(wrap)
 
     def mdbc_wall(i, posm, velr, kind, offset, gridn, gridf, prm, pid, wgeo, aux):
-        if kind[i] != WALL_K:
+        ki = kind[i]
+        if ki != WALL_K and ki != MOVING_K:
             return
         p = np.uint32(pid[i])
         d = wgeo[p, U3]
@@ -691,6 +696,8 @@ def make_mdbc_wall(phys, jit=_plain):
                     rho = b0 / a11
                 ug = su / a11; vg = sv / a11
         velr[i, U3] = max(rho, rho0)
+        if ki == MOVING_K:
+            return
         if NO_SLIP:
             velr[i, U0] = -ug; velr[i, U1] = -vg; velr[i, U2] = -wg
         else:

@@ -9,7 +9,7 @@ import pytest
 from gsph import backend as backends
 from gsph.case import case_from_dict
 from gsph.scene import geometry as G
-from gsph.scene.floating import RigidBody, mass_properties, quat_matrix
+from gsph.scene.floating import RigidBody, mass_properties, quat_matrix, wall_normals
 from gsph.simulation import Simulation
 
 
@@ -34,6 +34,28 @@ def test_mass_properties_of_shapes():
     assert abs(com[2] - 0.05) < 0.002          # a sharp cone's centroid: a quarter of its height
     M, com, I = mass_properties(G.Box(2, [0.2, 0.1], [0.4, 0.3]), 0.005, 2, _fl(density=500.0))
     assert abs(M - 10.0) < 1e-12 and abs(I[2, 2] / (M * (0.04 + 0.01) / 12) - 1) < 0.02
+
+
+def test_wall_normals_of_a_body():
+    """mDBC's geometry of a body's particles: the outward normal of the nearest face and the
+    depth below it, turned with the shape."""
+    dp = 0.01
+    for deg in (0.0, 30.0):
+        box = G.Box(2, [0.2, 0.1], [0.4, 0.3], G.rotation_matrix(2, deg))
+        pts = box.fill_solid(dp, 3)
+        g = wall_normals(box, pts)
+        R = box.R
+        local = box.to_local(pts)
+        bottom = local[:, 1] < -0.05 + dp
+        inner = np.abs(local[:, 0]) < 0.1 - 3 * dp
+        assert np.allclose(g[bottom & inner, :2], R @ [0.0, -1.0]) and np.allclose(g[bottom & inner, 3], 0.5 * dp)
+        assert np.allclose(g[:, 2], 0.0) and np.allclose(np.linalg.norm(g[:, :2], axis=1), 1.0)
+        assert g[:, 3].max() == pytest.approx(2.5 * dp)
+    s = G.Sphere(3, 0.05, [0.0, 0.0, 0.0])
+    pts = s.fill_solid(dp, 2)
+    g = wall_normals(s, pts)
+    r = np.linalg.norm(pts, axis=1)
+    assert np.allclose(g[:, :3], pts / r[:, None]) and np.allclose(g[:, 3], 0.05 - r)
 
 
 class _Body:
@@ -70,59 +92,108 @@ def test_rigid_body_integrator():
     assert abs(rb.euler_deg()[2] - math.degrees(0.01 * 0.02)) < 1e-9
 
 
-def floating_box_case(dp, t_end, density=500.0, tilt=0.0):
+def floating_box_case(dp, t_end, density=500.0, tilt=0.0, release_time=0.0, com_dx=0.0, boundary="dynamic"):
+    """A 2D box B x H = 0.2 x 0.1 m of the given density in a tank of still water 0.3 m deep,
+    placed at its draft (density / rho_w) H."""
     d, B, H = 0.3, 0.2, 0.1
     draft = density / 1000.0 * H
+    fl = {"density": density, "release_time": release_time}
+    if com_dx:
+        fl["center_of_mass"] = [0.4 + com_dx, d - draft + 0.5 * H]
     return case_from_dict({
         "schema_version": 1, "case": {"name": "float2d"}, "domain": {"dim": 2},
         "tank": {"lo": [0.0, 0.0], "hi": [0.8, 0.6]}, "fluid": [{"lo": [0.0, 0.0], "hi": [0.8, d]}],
         "geometry": [{"name": "box", "shape": "box", "fill": "solid", "center": [0.4, d - draft + 0.5 * H],
-                      "size": [B, H], "rotation": {"angle_deg": tilt}, "floating": {"density": density}}],
+                      "size": [B, H], "rotation": {"angle_deg": tilt}, "floating": fl}],
         "sph": {"dp": dp}, "time": {"t_end": t_end},
-        "physics": {"precision": "double", "diffusion": "molteni", "alpha": 0.05}})
+        "physics": {"precision": "double", "diffusion": "molteni", "alpha": 0.05, "boundary": boundary}})
 
 
-def test_fluid_force_on_a_body_same_on_both_backends():
-    """Sum of the fluid's force and torque on a body: CPU njit and CUDA (simulator) agree."""
-    case = floating_box_case(0.05, 0.01)
+def still_water_level(sim, dp, x_body=0.4, clear=0.2):
+    """The free surface away from the body: the top fluid particle of each dp-wide column more
+    than `clear` from the body's centre, plus dp/2, averaged over the columns."""
+    h = sim.host_state()
+    m = h.kind == 0
+    x, y = h.posm[m, 0].astype(float), h.posm[m, 1].astype(float)
+    col = np.floor(x / dp).astype(np.int64)
+    far = np.abs(x - x_body) > clear
+    tops = [y[far & (col == c)].max() for c in np.unique(col[far])]
+    return float(np.mean(tops)) + 0.5 * dp
+
+
+@pytest.mark.parametrize("boundary", ["dynamic", "mdbc"])
+def test_fluid_force_on_a_body_same_on_both_backends(boundary):
+    """Sum of the fluid's force and torque on a body: CPU njit and CUDA (simulator) agree
+    (mDBC: the body's densities from its ghost nodes, its normals placed on the backend)."""
+    case = floating_box_case(0.05, 0.01, boundary=boundary)
     sums = []
     for b in (backends.CPU(), backends.CUDA()):
         sim = Simulation(case, backend=b, write_output=False, log=lambda m: None)
         sim.sort()
         mot = sim.callbacks[0]
+        mot.start(sim)
+        wgeo = b.to_host(sim.ws.wgeo) if boundary == "mdbc" else None
         com = np.array([mot.rigid[0].X])
         sums.append(mot.forces.sums_per_body(sim, com)[0])
+    if boundary == "mdbc":
+        body = sim.scene.bodies[0]
+        rows = wgeo[body.pid_start:body.pid_start + body.count]
+        assert np.all(rows[:, 3] > 0) and np.allclose(np.linalg.norm(rows[:, :3], axis=1), 1.0)
     assert np.allclose(sums[0], sums[1], rtol=1e-9, atol=1e-9)
     # at rest at its draft the hydrostatic pressure carries it, and no torque
     W = 10.0 * 9.81
     assert abs(sums[0][1] / W - 1) < 0.5 and abs(sums[0][0]) < 0.1 * W and abs(sums[0][5]) < 0.05 * W * 0.1
 
 
-def test_floating_box_stays_afloat_upright(single_thread):
-    """A box of density 0.5 rho_w released at its draft, coarse (H = 8 dp): it floats, a little
-    high (dynamic boundaries keep the fluid about half a dp off the body: the draft here is
-    within 20 %, see test_scene_waves for the 5 % target at a finer dp), and stays upright."""
-    case = floating_box_case(0.0125, 0.15)
+def test_floating_box_draft_within_5_percent(single_thread):
+    """Issue 5: a box of density 0.5 rho_w in still water (H = 8 dp) settles at half its height,
+    draft within 5 % of the still-water level measured away from it, and its roll stays bounded.
+
+    Held at its draft while the fluid settles (floating.release_time; the start-up pressure waves
+    would kick it), the fluid carries rho g V_submerged (within 3 %); released, the box heaves
+    (period ~0.7 s) about its draft. Its centre of mass lies 0.002 m (0.16 dp) off the centreline:
+    a box with a metacentric height GM = B^2 / (12 T) - (H - T) / 2 = 0.042 m heels by about
+    e / GM = 2.7 deg and no more."""
+    dp, H, B, T = 0.0125, 0.1, 0.2, 0.05
+    case = floating_box_case(dp, 1.0, release_time=0.25, com_dx=0.002)
     sim = Simulation(case, backend=backends.CPU(), write_output=False, log=lambda m: None)
     rb = sim.callbacks[0].rigid[0]
-    rolls, drafts = [], []
+    rows, levels = [], []
 
     class Rec:
         def start(self, sim):
             pass
 
         def after_step(self, sim):
-            rolls.append(rb.euler_deg()[2])
-            drafts.append(0.3 - (rb.X[1] - 0.05))
+            rows.append((sim.t, rb.X[1], rb.force[1], rb.euler_deg()[2]))
+            if len(rows) % 20 == 0:
+                levels.append((sim.t, still_water_level(sim, dp)))
 
         def finish(self, sim):
             pass
 
     sim.callbacks.append(Rec())
     sim.run(progress=False)
-    assert abs(np.mean(drafts[len(drafts) // 2:]) / 0.05 - 1) < 0.2, drafts[-1]
-    assert np.max(np.abs(rolls)) < 5.0
+    o, L = np.array(rows), np.array(levels)
+
+    def window(a, b):
+        return (o[:, 0] > a) & (o[:, 0] <= b), L[(L[:, 0] > a) & (L[:, 0] <= b), 1].mean()
+
+    # held at its draft: the fluid's force is the weight of the water it displaces
+    held, level = window(0.1, 0.25)
+    assert np.all(o[held, 1] == rb.X0[1])
+    assert abs(o[held, 2].mean() / (1000.0 * 9.81 * B * (level - (0.3 - T))) - 1) < 0.03
+    # released: its mean draft over the last half second against the still-water level then
+    free, level = window(0.5, 1.0)
+    draft = level - (o[free, 1].mean() - 0.5 * H)
+    assert abs(draft / T - 1) < 0.05, draft / T
+    assert abs(level - 0.3) < 0.2 * dp            # the water stayed put (no leak, no collapse)
+    roll = o[o[:, 0] > 0.25, 3]
+    assert np.max(np.abs(roll)) < 6.0, np.max(np.abs(roll))
+    GM = B * B / (12 * T) - (H - T) / 2
+    heel = -roll[len(roll) // 2:].mean()            # the +x side goes down: clockwise
+    assert abs(heel / math.degrees(0.002 / GM) - 1) < 0.2, heel
     # the particles follow the body
     h = sim.host_state()
     m = h.kind == 2
-    assert np.allclose(h.posm[m, :2].mean(axis=0), rb.X[:2], atol=0.5 * 0.0125)
+    assert np.allclose(h.posm[m, :2].mean(axis=0), rb.X[:2] - [0.002, 0.0], atol=0.5 * dp)

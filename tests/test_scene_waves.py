@@ -210,33 +210,3 @@ def test_goring_solitary_wave():
     c = np.polyfit(tc, xs, 1)[0]
     assert abs(np.mean(a[xs <= 1.5]) / A - 1) < 0.08, a / A
     assert abs(c / math.sqrt(G * (d + A)) - 1) < 0.05, (c, a / A)
-
-
-@SLOW
-@pytest.mark.slow
-@pytest.mark.xfail(reason="dynamic boundaries keep the fluid ~0.6 dp off the body: draft 0.80-0.86 of H/2 at H = 8-10 dp (runs of 0.3-0.5 s)", strict=False)
-def test_floating_box_draft_within_5_percent():
-    """Issue 5: a box of density 0.5 rho_w in still water settles at half its height (draft
-    within 5 %) and its roll stays bounded."""
-    from test_scene_floating import floating_box_case
-
-    case = floating_box_case(0.01, 1.0, tilt=2.0)
-    sim = Simulation(case, backend=backends.CPU(), write_output=False, log=lambda m: None)
-    rb = sim.callbacks[0].rigid[0]
-    drafts, rolls = [], []
-
-    class Rec:
-        def start(self, sim):
-            pass
-
-        def after_step(self, sim):
-            drafts.append(0.3 - (rb.X[1] - 0.05))
-            rolls.append(rb.euler_deg()[2])
-
-        def finish(self, sim):
-            pass
-
-    sim.callbacks.append(Rec())
-    sim.run(progress=False)
-    assert np.max(np.abs(rolls)) < 15.0
-    assert abs(np.mean(drafts[len(drafts) // 2:]) / 0.05 - 1) < 0.05, np.mean(drafts[len(drafts) // 2:])

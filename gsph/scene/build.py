@@ -30,6 +30,7 @@ class Body:
     mass: float = 0.0          # floating: mass, centre of mass (3), inertia about it (3x3)
     com: np.ndarray = None
     inertia: np.ndarray = None
+    normals: np.ndarray = None # floating: (count, 4) surface normal and depth of each particle (mDBC)
 
 
 @dataclass
@@ -66,7 +67,10 @@ def build_scene(case) -> Scene:
     g = max(-float(case.gravity[v]), 0.0)  # the vertical component sets the hydrostatic density
     c0 = case.c0
     gamma = case.physics.gamma
-    margin = 0.5 * dp
+    # fluid closer than dp/2 to a solid goes; fluid exactly dp/2 off a face (the lattice spacing
+    # from the solid's particles, dp/2 inside) stays: the tolerance keeps rounding from deciding
+    # the tie differently on either side of a body
+    margin = 0.5 * dp * (1.0 - 1e-6)
 
     # fluid: [[fluid]] boxes (each its own exact lattice), [[geometry]] fluid (one shared lattice)
     fluid_pts, fluid_top = [], []
@@ -136,9 +140,11 @@ def build_scene(case) -> Scene:
         body = Body(index=b, name=gm.name or f"body{b}", motion=gm.motion, pid_start=pid,
                     count=len(pts), ref=pts.copy(), floating=gm.floating)
         if gm.floating is not None:
-            from .floating import mass_properties
+            from .floating import mass_properties, wall_normals
 
             body.mass, body.com, body.inertia = mass_properties(shape, dp, d, gm.floating)
+            if case.physics.boundary == "mdbc":
+                body.normals = wall_normals(shape, pts)
         bodies.append(body)
         pid += len(pts)
     if moving:

@@ -14,8 +14,15 @@ Each step, after the integrator:
 4. the moving-body function of :mod:`gsph.scene.motion` places the particles and sets their
    velocities from (centre of mass, quaternion, velocity, angular velocity).
 
+With physics.boundary = "mdbc" the bodies' particles take their density from the fluid around
+their ghost nodes (normals from the shape, turned with the body), as the tank walls do; with
+dynamic boundaries their density integrates the continuity equation, which keeps the start-up
+packing of the fluid against a body whose particle layers are not aligned with the fluid lattice
+(a tilted box held at its draft: 1.15 times its weight, see docs/scenes.md).
+
 The coupling is explicit (the body's force of step n moves it in step n + 1's positions); light
-bodies (density well below the fluid's) may need a smaller cfl. Not yet: contact between bodies
+bodies (density well below the fluid's) may need a smaller cfl. floating.release_time holds a body
+while the fluid settles (DualSPHysics' FtPause). Not yet: contact between bodies
 and walls (a body is kept off a wall only by the fluid between them).
 """
 
@@ -29,6 +36,7 @@ from numba import cuda  # module level: the CUDA simulator swaps this global ins
 from ..physics.eos import make_tait
 from ..physics.kernels import make_kernel
 from ..physics.viscosity import make_viscosity
+from .geometry import Shape
 
 FLUID = 0
 MOVING = 2
@@ -54,6 +62,32 @@ def mass_properties(shape, dp, dim, fl):
         I[:2, :] = 0.0; I[:, :2] = 0.0
         I[0, 0] = I[1, 1] = 1.0          # unused: a 2D body turns about z only
     return float(M), com, I
+
+
+def wall_normals(shape, pts):
+    """(count, 4): for each particle of a body (world positions at t = 0) the unit normal of
+    the body's surface nearest to it, pointing out into the fluid (world axes at t = 0), and its
+    depth below that surface: mDBC's wall geometry (gsph.pairs.make_mdbc_wall), from the
+    gradient of the shape's signed distance."""
+    pts = np.asarray(pts, float)
+    d = shape.dim
+    if type(shape).sdf is Shape.sdf:
+        raise ValueError(f"floating {shape.name}: physics.boundary = 'mdbc' needs the body's surface normals, "
+                         f"which a {shape.name} does not give (no signed distance); use boundary = 'dynamic'")
+    q = shape.to_local(pts)
+    lo, hi = shape.local_bounds()
+    eps = 1e-6 * float(np.max(np.asarray(hi, float) - np.asarray(lo, float)))
+    grad = np.zeros_like(q)
+    for a in range(d):
+        e = np.zeros(d); e[a] = eps
+        grad[:, a] = (shape.sdf(q + e) - shape.sdf(q - e)) / (2.0 * eps)
+    norm = np.linalg.norm(grad, axis=1)
+    if np.any(norm == 0.0):
+        raise ValueError(f"floating {shape.name}: a particle without a surface normal (at {pts[np.argmax(norm == 0.0)]!r})")
+    out = np.zeros((len(pts), 4))
+    out[:, :d] = (grad / norm[:, None]) @ shape.R.T
+    out[:, 3] = np.maximum(-shape.sdf(q), 0.0)
+    return out
 
 
 def make_body_force(phys, jit=lambda f: f):
@@ -157,9 +191,14 @@ class RigidBody:
         self.g[:dim] = gravity
         self.force = np.zeros(3)
         self.torque = np.zeros(3)
+        self.release = float(body.floating.release_time)
 
-    def advance(self, dt, force, torque):
+    def advance(self, dt, force, torque, t=None):
+        """Move the body over a step of dt that ends at time t under the fluid's force and torque
+        (about the centre of mass) and gravity; until floating.release_time it stays put."""
         self.force, self.torque = force, torque
+        if t is not None and t <= self.release:
+            return
         self.V = self.V + dt * (force / self.M + self.g)
         self.X = self.X + dt * self.V
         if self.dim == 2:
@@ -219,15 +258,45 @@ class FloatingForces:
         self.refbody_host = refbody_host
         self.refbody = refbody_dev
         self.nb = nbodies
+        # mDBC: the floating bodies' normals (world axes at t = 0, by id from pid0) turn with them
+        self.normals = None
+        if sim.phys.boundary == "mdbc":
+            self.normals = np.zeros((nref, 4))
+            for body in sim.scene.bodies:
+                if body.floating is not None:
+                    k = body.pid_start - pid0
+                    self.normals[k:k + body.count] = body.normals
         if b.name == "cuda":
             self.reduce_kernel = _cuda_reduce()
             self.sums = b.zeros((nbodies, 6), F)
             self.com = b.zeros((nbodies, 3), F)
 
+    def place_normals(self, sim, bodies, rigid):
+        """mDBC: the wall normals of the floating bodies' particles at their orientation now."""
+        if self.normals is None:
+            return
+        rows = self.normals.copy()
+        for body in bodies:
+            if body.index in rigid:
+                k = body.pid_start - self.pid0
+                R = quat_matrix(rigid[body.index].q)
+                rows[k:k + body.count, :3] = self.normals[k:k + body.count, :3] @ R.T
+        a, b = int(self.pid0), int(self.pid0 + self.nref)
+        rows = rows.astype(self.F)
+        if self.backend.name == "cuda":
+            sim.ws.wgeo[a:b].copy_to_device(rows)
+        else:
+            sim.ws.wgeo[a:b] = rows
+
     def sums_per_body(self, sim, com):
         """(nbodies, 6): force and torque about com (nbodies, 3) of the fluid on each body."""
         ws = sim.ws
         s = ws.state
+        m = sim.kernels.models
+        if m.mdbc:
+            # the bodies' densities from the fluid around them now (the step's cells still hold)
+            m.launch_mdbc(ws.n, s.posm, s.velr, s.kind, ws.offset, ws.gridn, ws.gridf, ws.prm,
+                          s.pid, ws.wgeo, ws.aux)
         self.launch(ws.n, s.posm, s.velr, s.kind, ws.cellid, ws.offset, ws.gridn, ws.prm, self.bf)
         if self.backend.name == "cuda":
             self.sums.copy_to_device(np.zeros((self.nb, 6), self.F))

@@ -421,6 +421,8 @@ class Motions:
         s = sim.ws.state
         self.launch(sim.ws.n, s.posm, s.velr, s.kind, s.pid, self.ref, self.refbody, self.bodyp,
                     self.pid0, self.nref)
+        if self.forces is not None:
+            self.forces.place_normals(sim, self.bodies, self.rigid)
         self.t_set = t
 
     def advance_floating(self, sim):
@@ -433,7 +435,7 @@ class Motions:
             com[k] = rb.X
         sums = sim.allreduce(self.forces.sums_per_body(sim, com))   # over ranks (identity on one)
         for k, rb in self.rigid.items():
-            rb.advance(dt, sums[k, :3], sums[k, 3:])
+            rb.advance(dt, sums[k, :3], sums[k, 3:], sim.t)
 
     def start(self, sim):
         self.t_prev = sim.t
