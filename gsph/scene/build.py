@@ -107,7 +107,12 @@ def build_scene(case) -> Scene:
         keep &= ~inside_solid_box(fluid, s.center, s.size, s.rotate_deg, margin)
     for gm, shape in pieces:
         if gm.fill != "fluid" and len(fluid):
-            keep &= ~shape.excludes(fluid, gm.fill, dp, _piece_layers(gm, case), margin, gm.open_top)
+            m = margin
+            if gm.floating is not None:
+                # a floating body: the fluid fills up to its face, dp/2 off it on average whatever
+                # the body's orientation to the lattice (its lift is the water it displaces)
+                m = 1e-6 * dp
+            keep &= ~shape.excludes(fluid, gm.fill, dp, _piece_layers(gm, case), m, gm.open_top)
     fluid, top = fluid[keep], top[keep]
 
     walls = []
