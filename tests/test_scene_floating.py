@@ -2,6 +2,7 @@
 backends, a box floating in still water."""
 
 import math
+import os
 
 import numpy as np
 import pytest
@@ -197,3 +198,41 @@ def test_floating_box_draft_within_5_percent(single_thread):
     h = sim.host_state()
     m = h.kind == 2
     assert np.allclose(h.posm[m, :2].mean(axis=0), rb.X[:2] - [0.002, 0.0], atol=0.5 * dp)
+
+
+SLOW = pytest.mark.skipif(os.environ.get("GSPH_TEST_SLOW") != "1", reason="long physics validation (set GSPH_TEST_SLOW=1)")
+
+
+@SLOW
+@pytest.mark.slow
+def test_tilted_floating_box_draft_within_5_percent(single_thread):
+    """The same box at H = 10 dp, tilted 2 deg: its particle layers cross the fluid lattice
+    (the fluid fills up to its face, dp/2 off it on average). Draft within 5 % over 0.5-1.5 s;
+    the roll stays within a few degrees (at this resolution the centre of buoyancy is resolved
+    to ~0.1 dp, the shift a 2 deg heel gives it: the box need not right itself, docs/scenes.md)."""
+    dp, H, T = 0.01, 0.1, 0.05
+    case = floating_box_case(dp, 1.5, tilt=2.0, release_time=0.3)
+    sim = Simulation(case, backend=backends.CPU(), write_output=False, log=lambda m: None)
+    rb = sim.callbacks[0].rigid[0]
+    rows, levels = [], []
+
+    class Rec:
+        def start(self, sim):
+            pass
+
+        def after_step(self, sim):
+            rows.append((sim.t, rb.X[1], rb.euler_deg()[2]))
+            if len(rows) % 20 == 0:
+                levels.append((sim.t, still_water_level(sim, dp)))
+
+        def finish(self, sim):
+            pass
+
+    sim.callbacks.append(Rec())
+    sim.run(progress=False)
+    o, L = np.array(rows), np.array(levels)
+    free = o[:, 0] > 0.5
+    level = L[L[:, 0] > 0.5, 1].mean()
+    draft = level - (o[free, 1].mean() - 0.5 * H)
+    assert abs(draft / T - 1) < 0.05, draft / T
+    assert np.max(np.abs(2.0 + o[:, 2])) < 5.0, np.max(np.abs(2.0 + o[:, 2]))

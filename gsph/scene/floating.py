@@ -16,9 +16,9 @@ Each step, after the integrator:
 
 With physics.boundary = "mdbc" the bodies' particles take their density from the fluid around
 their ghost nodes (normals from the shape, turned with the body), as the tank walls do; with
-dynamic boundaries their density integrates the continuity equation, which keeps the start-up
-packing of the fluid against a body whose particle layers are not aligned with the fluid lattice
-(a tilted box held at its draft: 1.15 times its weight, see docs/scenes.md).
+dynamic boundaries their density integrates the continuity equation. The scene fills the fluid
+up to a floating body's face (gsph.scene.build), so that it displaces its own volume at any
+orientation to the lattice (accuracy: docs/scenes.md, "Floating accuracy").
 
 The coupling is explicit (the body's force of step n moves it in step n + 1's positions); light
 bodies (density well below the fluid's) may need a smaller cfl. floating.release_time holds a body
