@@ -351,6 +351,15 @@ def _far_tank(tmp_path, x0, precision, steps=2000):
     return p, sim.stats.mach * sim.c0 / math.sqrt(G * 0.1)
 
 
+X_FAR = 10_000 * 0.02
+
+
+@pytest.fixture(scope="module")
+def far_double(tmp_path_factory):
+    """The double-precision reference 10 000 dp from the origin (shared by the tests below)."""
+    return _far_tank(tmp_path_factory.mktemp("far"), X_FAR, "double")
+
+
 def test_single_precision_probe_pressure_near_the_origin(tmp_path):
     """(max |v| after 2000 steps is still the settling's, 4.5e-4 sqrt(g H), in both precisions)"""
     p1, v1 = _far_tank(tmp_path, 0.0, "single")
@@ -358,12 +367,121 @@ def test_single_precision_probe_pressure_near_the_origin(tmp_path):
     assert np.max(np.abs(p1 - p2)) < 1e-4 * p2[-1] and abs(v1 - v2) < 0.05 * v2
 
 
-@pytest.mark.xfail(strict=True, reason="positions are stored absolute in float32: 10 000 dp from the "
-                   "origin the spacing resolves to 6e-4 dp, the probe pressure is 9% off the double-precision "
-                   "run after 2000 steps (870.6 against 797.0 Pa) and max |v| is 3.2e-2 sqrt(g H) against 4.5e-4 "
-                   "(measured, docs/stability.md); cell-relative positions (GPUSPH) would fix it")
-def test_single_precision_probe_pressure_10000_dp_from_the_origin(tmp_path):
-    x0 = 10_000 * 0.02
-    p1, v1 = _far_tank(tmp_path, x0, "single")
-    p2, v2 = _far_tank(tmp_path, x0, "double")
+@pytest.mark.xfail(strict=True, reason="single precision stores and integrates positions in float32: 10 000 dp "
+                   "from the origin a displacement v dt below half the float32 spacing (7.6e-6 m = 3.8e-4 dp) is "
+                   "lost, so the particles cannot settle; the probe pressure is 9% off the double-precision run "
+                   "after 2000 steps (870.6 against 797.0 Pa) and max |v| is 3.2e-2 sqrt(g H) against 4.5e-4 "
+                   "(measured, docs/stability.md); physics.precision = 'mixed' fixes it")
+def test_single_precision_probe_pressure_10000_dp_from_the_origin(tmp_path, far_double):
+    p1, v1 = _far_tank(tmp_path, X_FAR, "single")
+    p2, v2 = far_double
     assert np.max(np.abs(p1 - p2)) < 1e-4 * p2[-1] and abs(v1 - v2) < 0.05 * v2
+
+
+def test_mixed_precision_probe_pressure_10000_dp_from_the_origin(tmp_path, far_double):
+    """physics.precision = 'mixed' (float64 positions, float32 arithmetic): the probe pressure
+    within 1e-4 of the double-precision run over the 2000 steps (measured 797.013 against
+    797.000 Pa at the end), max |v| within 5% (4.46e-4 against 4.5e-4 sqrt(g H))."""
+    p1, v1 = _far_tank(tmp_path, X_FAR, "mixed")
+    p2, v2 = far_double
+    assert np.max(np.abs(p1 - p2)) < 1e-4 * p2[-1] and abs(v1 - v2) < 0.05 * v2
+
+
+# ----------------------------------------------------------------------- very violent flow
+D0_PB, D1_PB, DP_PB = 0.2, 0.03, 0.0075
+
+
+def plunging_breaker(t_end=0.6, c0="auto"):
+    """A dam break onto a wet bed (Stansby, Chegini & Barnes 1998, J. Fluid Mech. 374, 407;
+    Janosi et al. 2004; Crespo et al. 2008): a 0.4 m long column d0 = 0.2 m high released onto
+    a still layer d1 = 0.03 m (d1/d0 = 0.15) in a 0.9 m tank. The bore's front overturns at
+    once: a plunging jet falls ahead of it onto the layer (t = 0.15-0.35 s), then the surge runs
+    up the far wall (t = 0.45-0.55 s) and its jet climbs out through the top of the domain box,
+    put at 0.25 m (1.25 d0), just above the tank walls (0.2 m). dp = 0.0075 m (4 particles in the
+    layer, 1 699 fluid and 540 wall particles), c0 'auto' = 10 sqrt(2 g d0)."""
+    L = 0.9
+    return case_from_dict({
+        "schema_version": 1, "case": {"name": "plunge"},
+        "domain": {"dim": 2, "lo": [-0.1, -0.1], "hi": [L + 0.1, 1.25 * D0_PB]},
+        "tank": {"lo": [0, 0], "hi": [L, D0_PB]},
+        "fluid": [{"lo": [0, 0], "hi": [0.4, D0_PB]}, {"lo": [0.4, 0], "hi": [L, D1_PB]}],
+        "sph": {"dp": DP_PB}, "time": {"t_end": t_end},
+        "physics": {"precision": "double", "viscosity": "artificial", "alpha": 0.05, "diffusion": "molteni",
+                    "c0": c0},
+        "output": {"progress_interval": 0}})
+
+
+def overturning(posm, kind, dp):
+    """The largest air gap under fluid, in dp: over columns 2 dp wide, the largest vertical gap
+    between consecutive fluid particles that has at least two fluid particles above it (a
+    plunging jet over air; in a wave that has not overturned, about 1 dp)."""
+    f = kind == 0
+    col = np.floor(posm[f, 0] / (2 * dp))
+    y = posm[f, 1]
+    best = 0.0
+    for c in np.unique(col):
+        yy = np.sort(y[col == c])
+        if len(yy) >= 3:
+            gaps = np.diff(yy)[:-1]            # leave out the gap under the top particle alone
+            best = max(best, float(gaps.max()))
+    return best / dp
+
+
+class _Watch:
+    """Callback: every `every` s, the overturning gap (over x < x_max, before the wall) and the
+    fluid mass left in the run."""
+
+    def __init__(self, every, x_max):
+        self.every, self.x_max, self.next, self.rows = every, x_max, 0.0, []
+
+    def start(self, sim):
+        pass
+
+    def after_step(self, sim):
+        if sim.t >= self.next:
+            s = sim.host_state()
+            near = s.posm[:, 0] < self.x_max
+            self.rows.append((sim.t, overturning(s.posm[near], s.kind[near], DP_PB), s.n,
+                              float(s.posm[s.kind == 0, 3].astype(np.float64).sum())))
+            self.next += self.every
+
+    def finish(self, sim):
+        pass
+
+
+def test_plunging_breaker_stays_finite_and_particles_out_of_the_box_are_removed():
+    """Through the plunge and the run-up on the far wall: finite, the overturning is seen (an air
+    gap of over 4 dp under the jet; measured 5.8-6.2 dp at t = 0.18-0.25 s, 1-1.7 dp before),
+    the fluid that climbs out of the domain box is removed, counted and reported, the mass of
+    the rest exact; the Mach number and density variation pass their limits (0.14 and 3.2%
+    at the impact on the wall) and are reported, not silently wrong."""
+    case = plunging_breaker()
+    logs = []
+    sim = Simulation(case, backend=CPU(), write_output=False, log=logs.append)
+    init = sim.scene.state
+    f0 = init.kind == 0
+    mass0 = float(init.posm[f0, 3].astype(np.float64).sum())
+    m1 = float(init.posm[f0, 3][0])
+    watch = _Watch(0.025, 0.8)
+    sim.callbacks.append(watch)
+    sim.run(progress=False)
+    st = sim.stats
+    host = sim.host_state()
+    assert np.isfinite(host.posm).all() and np.isfinite(host.velr).all()
+    rows = np.array(watch.rows)
+    t, gap = rows[:, 0], rows[:, 1]
+    assert gap[t < 0.1].max() < 2.5, "the column overturns before the bore forms"
+    plunge = gap[(t > 0.15) & (t < 0.35)]
+    assert plunge.max() > 4.0, f"no plunging jet (largest air gap {plunge.max():.1f} dp)"
+    # out through the top of the box: removed, counted, logged, in the summary; the rest exact
+    assert st.lost > 0 and st.lost == init.n - host.n
+    assert st.lost_mass == pytest.approx(st.lost * m1, rel=1e-12)
+    assert float(host.posm[host.kind == 0, 3].astype(np.float64).sum()) == pytest.approx(mass0 - st.lost_mass, rel=1e-13)
+    first = min(ev[1] for ev in st.lost_events)
+    assert 0.4 < first < case.time.t_end       # the run-up jet on the far wall, not the plunge
+    removed = [l for l in logs if "left the domain box" in l]
+    assert removed and sum(ev[2] for ev in st.lost_events) == st.lost
+    assert f"{st.lost} fluid particles lost" in logs[-2]
+    # violent: over the Mach and density limits at the wall, and reported; still far from unstable
+    assert 0.1 < st.mach_max < 0.3 and 0.01 < st.drho_max < 0.06
+    assert "WARNING, Mach and density variation over the limit" in logs[-2]
