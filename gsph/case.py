@@ -97,7 +97,7 @@ class Physics(_Model):
     wall_slip: Literal["no_slip", "free_slip"] = Field("no_slip", description="Viscous coupling of the fluid with wall particles: no_slip (the viscosity model acts between fluid and walls, which move with their velocity) or free_slip (no viscous force from walls).")
     wall_strength: PositiveFloat | Literal["auto"] = Field("auto", description="Strength of the repulsive walls, m^2/s^2: Lennard-Jones D ('auto': 5 g H) or Monaghan-Kajtar K ('auto': 10 g H), H the fluid height.")
     wall_range: PositiveFloat | Literal["auto"] = Field("auto", description="Range of the repulsive walls, m: Lennard-Jones r0 or Monaghan-Kajtar d (support 2d); 'auto': dp.")
-    precision: Literal["single", "double"] = Field("single", description="Floating-point precision of particle data and kernels.")
+    precision: Literal["single", "mixed", "double"] = Field("single", description="Floating-point precision of particle data and kernels. single: everything float32; mixed: positions stored and integrated in float64, the pair differences x_i - x_j formed in float64 and rounded to float32, everything else float32 (for domains far from the origin, e.g. long flumes: in float32 a displacement v dt below half the spacing of float32 at |x| is lost; docs/stability.md); double: everything float64.")
 
 
 class SPH(_Model):

@@ -64,7 +64,8 @@ class KernelsBase:
         for name in scratch:
             if name not in ("posm_p", "velr_p", "acc_p"):
                 raise ValueError(f"workspace scratch {name!r}: allowed posm_p, velr_p, acc_p")
-            setattr(ws, name, b.empty(state.posm.shape, self.F))
+            # posm_p has the positions' type (float64 in mixed precision)
+            setattr(ws, name, b.empty(state.posm.shape, state.posm.dtype if name == "posm_p" else self.F))
         ws.cellid = b.empty((ws.n,), np.uint32)
         ws.lost_code = b.zeros((ws.n,), np.uint32)
         ws.no_mask = b.zeros((1,), np.uint8)

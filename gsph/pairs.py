@@ -140,14 +140,15 @@ def make_walk(phys, body, jit=_plain):
                     j = np.uint32(offset[np.uint32(row + np.uint32(xa))])
                     je = np.uint32(offset[np.uint32(row + np.uint32(xb) + U1)])
                     while j < je:
-                        rx = xi - posm[j, U0]
+                        # mixed precision: float64 positions, the difference rounded to F
+                        rx = F(xi - posm[j, U0])
                         if PX:
                             rx += sx
-                        ry = yi - posm[j, U1]
+                        ry = F(yi - posm[j, U1])
                         if PY:
                             ry += sy
                         if THREE_D:
-                            rz = zi - posm[j, U2]
+                            rz = F(zi - posm[j, U2])
                         else:
                             rz = ZERO
                         r2 = rx * rx + ry * ry + rz * rz
@@ -231,7 +232,7 @@ def make_force_particle(phys, jit=_plain):
                     return acc
                 if REPULSIVE:
                     # a wall particle only pushes (and, no-slip, drags): it is not an SPH neighbour
-                    mj = posm[j, U3]
+                    mj = F(posm[j, U3])
                     f = wall_force(r2, mi, mj, wall_k, wall_r)
                     ax += f * rx; ay += f * ry; az += f * rz
                     if NO_SLIP and (ARTIFICIAL or LAMINAR):
@@ -248,7 +249,7 @@ def make_force_particle(phys, jit=_plain):
             r = math.sqrt(r2)
             q = r * inv_h
             fgrad = gnorm * dw(q) / r
-            mj = posm[j, U3]; rhoj = velr[j, U3]
+            mj = F(posm[j, U3]); rhoj = velr[j, U3]
             du = ui - velr[j, U0]; dv = vi - velr[j, U1]; dwz = wi - velr[j, U2]
             vr = du * rx + dv * ry + dwz * rz
             drho += mj * vr * fgrad
@@ -316,7 +317,7 @@ def make_force_particle(phys, jit=_plain):
                 # an mDBC wall particle: its density comes from its ghost node (the mDBC pass)
                 acc[i, U0] = ZERO; acc[i, U1] = ZERO; acc[i, U2] = ZERO; acc[i, U3] = ZERO
                 return
-        mi = posm[i, U3]
+        mi = F(posm[i, U3])
         ui = velr[i, U0]; vi = velr[i, U1]; wi = velr[i, U2]; rhoi = velr[i, U3]
         inv_rho0 = prm[P_INV_RHO0]; B = prm[P_B]
         pri = pressure(rhoi, inv_rho0, B) / (rhoi * rhoi)
@@ -353,7 +354,8 @@ def make_force_particle(phys, jit=_plain):
                 while k < NPLANES:
                     b = np.uint32(PBASE + k * U6)
                     nx = prm[np.uint32(b + U3)]; ny = prm[np.uint32(b + U4)]; nz = prm[np.uint32(b + U5)]
-                    dist = (xi - prm[b]) * nx + (yi - prm[np.uint32(b + U1)]) * ny + (zi - prm[np.uint32(b + U2)]) * nz
+                    dist = (F(xi - prm[b]) * nx + F(yi - prm[np.uint32(b + U1)]) * ny
+                            + F(zi - prm[np.uint32(b + U2)]) * nz)
                     if dist > ZERO and dist < pr:
                         f = plane_force(dist * dist, mi, mi, pk, pr) * dist
                         ax += f * nx; ay += f * ny; az += f * nz
@@ -389,7 +391,7 @@ def make_strain_particle(phys, jit=_plain):
             if kind[j] != FLUID_K:
                 return acc
         r = math.sqrt(r2)
-        c = -posm[j, U3] / velr[j, U3] * gnorm * dw(r * inv_h) / r
+        c = -F(posm[j, U3]) / velr[j, U3] * gnorm * dw(r * inv_h) / r
         du = c * (ui - velr[j, U0]); dv = c * (vi - velr[j, U1]); dwz = c * (wi - velr[j, U2])
         a0, a1, a2, a3, a4, a5, a6, a7, a8 = acc
         return (a0 + du * rx, a1 + du * ry, a2 + du * rz, a3 + dv * rx, a4 + dv * ry, a5 + dv * rz,
@@ -429,7 +431,7 @@ def make_shepard_density(phys, jit=_plain):
         if REPULSIVE:
             if kind[j] != FLUID_K:
                 return acc
-        mw = posm[j, U3] * wnorm * w(math.sqrt(r2) * inv_h)
+        mw = F(posm[j, U3]) * wnorm * w(math.sqrt(r2) * inv_h)
         return (acc[0] + mw, acc[1] + mw / velr[j, U3])
 
     gather = make_gather(phys, jit(body), jit)
@@ -441,7 +443,7 @@ def make_shepard_density(phys, jit=_plain):
             return
         s = gather(i, posm, velr, kind, aux, cellid, offset, gridn, prm, (prm[P_INV_H], prm[P_WNORM]),
                    (ZERO, ZERO))
-        mw = posm[i, U3] * prm[P_WSELF]
+        mw = F(posm[i, U3]) * prm[P_WSELF]
         rho_out[i] = (s[0] + mw) / (s[1] + mw / rhoi)
 
     return jit(shepard_density)
@@ -470,7 +472,7 @@ def make_mls_density(phys, jit=_plain):
         if REPULSIVE:
             if kind[j] != FLUID_K:
                 return acc
-        mw = posm[j, U3] * wnorm * w(math.sqrt(r2) * inv_h)
+        mw = F(posm[j, U3]) * wnorm * w(math.sqrt(r2) * inv_h)
         vw = mw / velr[j, U3]
         x = rx * inv_h; y = ry * inv_h
         b0, b1, b2, a11, a12, a13, a22, a23, a33 = acc
@@ -482,7 +484,7 @@ def make_mls_density(phys, jit=_plain):
         if REPULSIVE:
             if kind[j] != FLUID_K:
                 return acc
-        mw = posm[j, U3] * wnorm * w(math.sqrt(r2) * inv_h)
+        mw = F(posm[j, U3]) * wnorm * w(math.sqrt(r2) * inv_h)
         vw = mw / velr[j, U3]
         x = rx * inv_h; y = ry * inv_h; z = rz * inv_h
         b0, b1, b2, b3, a11, a12, a13, a14, a22, a23, a24, a33, a34, a44 = acc
@@ -504,7 +506,7 @@ def make_mls_density(phys, jit=_plain):
             rho_out[i] = rhoi
             return
         s = gather(i, posm, velr, kind, aux, cellid, offset, gridn, prm, (prm[P_INV_H], prm[P_WNORM]), zero)
-        mw = posm[i, U3] * prm[P_WSELF]
+        mw = F(posm[i, U3]) * prm[P_WSELF]
         vw = mw / rhoi
         if THREE_D:
             b0, b1, b2, b3, a11, a12, a13, a14, a22, a23, a24, a33, a34, a44 = s
@@ -592,7 +594,7 @@ def make_mdbc_wall(phys, jit=_plain):
             return acc
         r = math.sqrt(r2)
         q = r * inv_h
-        m = posm[j, U3]
+        m = F(posm[j, U3])
         mw = m * wnorm * w(q)
         mg = m * gnorm * dw(q) / r
         ir = ONE / velr[j, U3]
@@ -611,7 +613,7 @@ def make_mdbc_wall(phys, jit=_plain):
             return acc
         r = math.sqrt(r2)
         q = r * inv_h
-        m = posm[j, U3]
+        m = F(posm[j, U3])
         mw = m * wnorm * w(q)
         mg = m * gnorm * dw(q) / r
         ir = ONE / velr[j, U3]

@@ -502,7 +502,7 @@ class Simulation:
         state, attrs = read_checkpoint(path)
         F = self.phys.float_type
         for name in ("posm", "velr", "acc"):
-            setattr(state, name, np.ascontiguousarray(getattr(state, name), F))
+            setattr(state, name, np.ascontiguousarray(getattr(state, name), self.phys.pos_type if name == "posm" else F))
         if self.decomp is not None:
             # the checkpoint is one gathered file: new slabs over it, for this number of ranks
             from .decomp import Decomposition

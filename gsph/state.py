@@ -1,6 +1,7 @@
 """Particle arrays: what every backend stores for each particle.
 
     posm (n, 4)  x, y, z, mass           velr (n, 4)  u, v, w, rho
+                 (posm in float64 in mixed precision, the other float arrays float32)
     acc  (n, 4)  ax, ay, az, drho/dt     kind (n,) uint8 (0 fluid, 1 fixed boundary)
     pid  (n,)    int64 global particle id (stable across sorts, ranks and restarts)
 
@@ -29,9 +30,9 @@ class ParticleState:
         return int(self.kind.shape[0])
 
     @classmethod
-    def from_arrays(cls, pos, vel, rho, mass, kind, pid, float_type) -> "ParticleState":
+    def from_arrays(cls, pos, vel, rho, mass, kind, pid, float_type, pos_type=None) -> "ParticleState":
         n = len(kind)
-        posm = np.zeros((n, 4), float_type)
+        posm = np.zeros((n, 4), float_type if pos_type is None else pos_type)
         velr = np.zeros((n, 4), float_type)
         d = pos.shape[1]
         posm[:, :d] = pos

@@ -44,7 +44,8 @@ def force_kernel_ptx(phys, cc=(9, 0)) -> str:
     F = phys.float_type
     Fs = types.float32 if F is np.float32 else types.float64
     f2 = Fs[:, ::1]
-    sig = (types.uint32, types.Tuple((f2, f2, types.uint8[::1], types.uint32[::1], types.uint32[::1],
+    p2 = (types.float32 if phys.pos_type is np.float32 else types.float64)[:, ::1]   # posm (mixed: f64)
+    sig = (types.uint32, types.Tuple((p2, f2, types.uint8[::1], types.uint32[::1], types.uint32[::1],
                                       types.uint32[::1], Fs[::1], f2, types.int64[::1], f2, f2)))
     ptx, _ = cuda.compile_ptx(per_particle_kernel(fn), sig, cc=cc, fastmath=fast)
     return ptx

@@ -78,6 +78,7 @@ class Decomposition:
         self.sorted_once = False
         F = sim.phys.float_type
         self.F = F
+        self.P = sim.phys.pos_type
 
         st = sim.scene.state if state is None else state
         self.n_total = st.n
@@ -177,8 +178,9 @@ class Decomposition:
     def host_columns(self, posm) -> np.ndarray:
         """Global cell columns of host positions, as the cell-index kernel computes them."""
         F = self.F
-        gf = self.grid.gridf.astype(F)
-        f = (np.asarray(posm[:, 0], F) - gf[0]) * gf[3]
+        P = self.P    # mixed precision: float64 positions, the grid numbers in float32
+        gf = self.grid.gridf.astype(F).astype(P)
+        f = (np.asarray(posm[:, 0], P) - gf[0]) * gf[3]
         col = np.zeros(len(f), np.int64)
         ok = f >= 0
         col[ok] = np.minimum(np.floor(f[ok]), self.nxg - 1).astype(np.int64)

@@ -134,9 +134,12 @@ def write_particles(path, state, t: float, case, meta: dict) -> Path:
         pv[:] = np.asarray(state.pid)[order]
         coords = "time elapsed_time particle"
         vertical = AXES[d - 1]
+        # float64 positions in mixed precision (chosen for domains far from the origin, where
+        # float32 resolves positions to 6e-4 dp or worse); float32 otherwise
+        pos_f = "f8" if case.physics.precision == "mixed" else "f4"
         for a in range(d):
             name = AXES[a]
-            var = ds.createVariable(name, "f4", ("time", "particle"), zlib=True, complevel=1, shuffle=True)
+            var = ds.createVariable(name, pos_f, ("time", "particle"), zlib=True, complevel=1, shuffle=True)
             attrs = {"long_name": f"particle position {name}" + (" (up)" if name == vertical else ""),
                      "units": "m", "coordinates": coords}
             if name == vertical:

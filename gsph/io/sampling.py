@@ -80,11 +80,11 @@ def make_point_sums(phys, full: bool, jit=_plain):
                 while j < je:
                     xj = posm[j, U0]
                     if kind[j] == FLUID_K and xj >= x_lo and xj < x_hi:
-                        rx = xk - xj; ry = yk - posm[j, U1]; rz = zk - posm[j, U2]
+                        rx = F(xk - xj); ry = F(yk - posm[j, U1]); rz = F(zk - posm[j, U2])
                         r2 = rx * rx + ry * ry + rz * rz
                         if r2 < support2:
                             rhoj = velr[j, U3]
-                            vw = posm[j, U3] / rhoj * wnorm * w(math.sqrt(r2) * inv_h)
+                            vw = F(posm[j, U3]) / rhoj * wnorm * w(math.sqrt(r2) * inv_h)
                             phi += vw
                             if FULL:
                                 sp += vw * pressure(rhoj, inv_rho0, B)

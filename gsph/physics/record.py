@@ -32,6 +32,12 @@ class Physics:
 
     @property
     def float_type(self):
+        """The float type of the arithmetic and of every particle array but the positions."""
+        return np.float64 if self.precision == "double" else np.float32
+
+    @property
+    def pos_type(self):
+        """The float type of the positions (posm: x, y, z, mass): float64 in mixed precision."""
         return np.float32 if self.precision == "single" else np.float64
 
     @property

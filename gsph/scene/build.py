@@ -163,9 +163,11 @@ def build_scene(case) -> Scene:
     kind = np.concatenate([np.full(len(fluid), FLUID, np.uint8), np.full(n_fixed, WALL, np.uint8),
                            np.full(n_moving, MOVING, np.uint8)])
     n = len(pos)
-    F = np.float32 if case.physics.precision == "single" else np.float64
+    prec = case.physics.precision
+    F = np.float64 if prec == "double" else np.float32
     state = ParticleState.from_arrays(pos, np.zeros_like(pos), rho, rho0 * dp**d, kind,
-                                      np.arange(n, dtype=np.int64), F)
+                                      np.arange(n, dtype=np.int64), F,
+                                      np.float32 if prec == "single" else np.float64)
     reach_pos = pos
     if bodies:
         from .motion import swept_points

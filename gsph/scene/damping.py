@@ -28,7 +28,7 @@ def make_damp(F, jit=lambda f: f):
         z = np.uint32(0)
         while z < nzones:
             a = np.uint32(zones[z, U0])
-            s = (posm[i, a] - zones[z, U1]) * zones[z, U2]
+            s = F(posm[i, a] - zones[z, U1]) * zones[z, U2]
             if s > ZERO:
                 if s > ONE:
                     s = ONE

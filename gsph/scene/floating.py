@@ -76,7 +76,7 @@ def make_body_force(phys, jit=lambda f: f):
         mi, pri, ui, vi, wi, rhoi, h, inv_h, gnorm, inv_rho0, B, c0, alpha, beta, eta2 = ctx
         r = math.sqrt(r2)
         fgrad = gnorm * dw(r * inv_h) / r
-        mj = posm[j, U3]; rhoj = velr[j, U3]
+        mj = F(posm[j, U3]); rhoj = velr[j, U3]
         pij = pri + pressure(rhoj, inv_rho0, B) / (rhoj * rhoj)
         if VISCOSITY:
             vr = (ui - velr[j, U0]) * rx + (vi - velr[j, U1]) * ry + (wi - velr[j, U2]) * rz
@@ -92,7 +92,7 @@ def make_body_force(phys, jit=lambda f: f):
         if kind[i] != MOVING_K:
             return
         rhoi = velr[i, U3]
-        ctx = (posm[i, U3], pressure(rhoi, prm[P_INV_RHO0], prm[P_B]) / (rhoi * rhoi),
+        ctx = (F(posm[i, U3]), pressure(rhoi, prm[P_INV_RHO0], prm[P_B]) / (rhoi * rhoi),
                velr[i, U0], velr[i, U1], velr[i, U2], rhoi, prm[P_H], prm[P_INV_H], prm[P_GNORM],
                prm[P_INV_RHO0], prm[P_B], prm[P_C0], prm[P_ALPHA], prm[P_BETA], prm[P_ETA2])
         fx, fy, fz = gather(i, posm, velr, kind, bf, cellid, offset, gridn, prm, ctx, (ZERO, ZERO, ZERO))
@@ -221,8 +221,10 @@ class FloatingForces:
         self.nb = nbodies
         if b.name == "cuda":
             self.reduce_kernel = _cuda_reduce()
-            self.sums = b.zeros((nbodies, 6), F)
-            self.com = b.zeros((nbodies, 3), F)
+            # in the positions' type (float64 in mixed precision): x_i - com is formed there
+            self.P = sim.phys.pos_type
+            self.sums = b.zeros((nbodies, 6), self.P)
+            self.com = b.zeros((nbodies, 3), self.P)
 
     def sums_per_body(self, sim, com):
         """(nbodies, 6): force and torque about com (nbodies, 3) of the fluid on each body."""
@@ -230,8 +232,8 @@ class FloatingForces:
         s = ws.state
         self.launch(ws.n, s.posm, s.velr, s.kind, ws.cellid, ws.offset, ws.gridn, ws.prm, self.bf)
         if self.backend.name == "cuda":
-            self.sums.copy_to_device(np.zeros((self.nb, 6), self.F))
-            self.com.copy_to_device(com.astype(self.F))
+            self.sums.copy_to_device(np.zeros((self.nb, 6), self.P))
+            self.com.copy_to_device(com.astype(self.P))
             n = ws.n
             self.reduce_kernel[(n + 127) // 128, 128](s.posm, s.kind, s.pid, self.bf, self.refbody,
                                                        self.pid0, self.nref, self.com, self.sums)

@@ -380,7 +380,7 @@ class Motions:
 
             self.rigid = {b.index: RigidBody(b, dim, sim.case.gravity) for b in self.bodies if b.floating is not None}
         b = sim.backend
-        F = sim.kernels.F
+        F = sim.phys.pos_type     # the positions' type: float64 in mixed precision
         self.F = F
         pid0 = self.bodies[0].pid_start
         nref = sum(x.count for x in self.bodies)
