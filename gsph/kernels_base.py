@@ -38,7 +38,7 @@ class KernelsBase:
         self.F = F
         b = backend
         # fastmath for the arithmetic passes; the cell index and the health check stay exact
-        fast = self._jit(fastmath=phys.precision == "single" or b.name == "cpu")
+        fast = self._jit(fastmath=phys.precision in ("single", "mixed") or b.name == "cpu")
         exact = self._jit(fastmath=False)
         predict, correct, correct_symplectic, verlet = make_updates(F, fast)
         self.launch_forces = b.launcher(pairs.make_force_particle(phys, fast))

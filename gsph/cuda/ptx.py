@@ -38,7 +38,7 @@ def force_kernel_ptx(phys, cc=(9, 0)) -> str:
     from ..pairs import make_force_particle
 
     _compile_only_device(cc)
-    fast = phys.precision == "single"
+    fast = phys.precision in ("single", "mixed")
     jit = lambda fn: cuda.jit(device=True, fastmath=fast)(fn)  # noqa: E731
     fn = make_force_particle(phys, jit)
     F = phys.float_type
@@ -109,17 +109,18 @@ def model_pass_ptx(name, phys, cc=(9, 0)) -> str:
     from .. import pairs
 
     _compile_only_device(cc)
-    fast = phys.precision == "single"
+    fast = phys.precision in ("single", "mixed")
     jit = lambda fn: cuda.jit(device=True, fastmath=fast)(fn)  # noqa: E731
     F = phys.float_type
     Fs = types.float32 if F is np.float32 else types.float64
     f2 = Fs[:, ::1]
+    p2 = (types.float32 if phys.pos_type is np.float32 else types.float64)[:, ::1]   # posm (mixed: f64)
     u32 = types.uint32[::1]
     if name == "mdbc":
         fn = pairs.make_mdbc_wall(phys, jit)
-        args = (f2, f2, types.uint8[::1], u32, u32, Fs[::1], Fs[::1], types.int64[::1], f2, f2)
+        args = (p2, f2, types.uint8[::1], u32, u32, Fs[::1], Fs[::1], types.int64[::1], f2, f2)
     else:
         fn = {"mls": pairs.make_mls_density, "shepard": pairs.make_shepard_density}[name](phys, jit)
-        args = (f2, f2, types.uint8[::1], u32, u32, u32, Fs[::1], f2, Fs[::1])
+        args = (p2, f2, types.uint8[::1], u32, u32, u32, Fs[::1], f2, Fs[::1])
     ptx, _ = cuda.compile_ptx(per_particle_kernel(fn), (types.uint32, types.Tuple(args)), cc=cc, fastmath=fast)
     return ptx
