@@ -10,7 +10,11 @@ they gave are in docs/stability.md.
   is detected (Mach and density-variation warnings in the log and the summary).
 - time step: CFL at the default and twice it is stable; far beyond, the run stops with the
   limit that set dt and the particle named, the last good state checkpointed, no NaN written.
-- long run, large domain, viscosity from 0 to 110 Pa s: see the tests below.
+- long run, viscosity from 0 to 110 Pa s: see the tests below.
+- large domain: a still tank 10 000 dp from the origin; single precision loses the position
+  increments there (strict xfail), physics.precision = 'mixed' matches double.
+- very violent flow: a plunging breaker (a dam break onto a wet bed) stays finite; its run-up
+  jet leaves the domain box and is removed, counted and reported.
 """
 
 from __future__ import annotations
