@@ -38,7 +38,7 @@ class KernelsBase:
         self.F = F
         b = backend
         # fastmath for the arithmetic passes; the cell index and the health check stay exact
-        fast = self._jit(fastmath=phys.precision == "single" or b.name == "cpu")
+        fast = self._jit(fastmath=phys.precision in ("single", "mixed") or b.name == "cpu")
         exact = self._jit(fastmath=False)
         predict, correct, correct_symplectic, verlet = make_updates(F, fast)
         self.launch_forces = b.launcher(pairs.make_force_particle(phys, fast))
@@ -64,7 +64,8 @@ class KernelsBase:
         for name in scratch:
             if name not in ("posm_p", "velr_p", "acc_p"):
                 raise ValueError(f"workspace scratch {name!r}: allowed posm_p, velr_p, acc_p")
-            setattr(ws, name, b.empty(state.posm.shape, self.F))
+            # posm_p has the positions' type (float64 in mixed precision)
+            setattr(ws, name, b.empty(state.posm.shape, state.posm.dtype if name == "posm_p" else self.F))
         ws.cellid = b.empty((ws.n,), np.uint32)
         ws.lost_code = b.zeros((ws.n,), np.uint32)
         ws.no_mask = b.zeros((1,), np.uint8)

@@ -154,7 +154,7 @@ def make_body_force(phys, jit=lambda f: f):
         mi, pri, ui, vi, wi, rhoi, h, inv_h, gnorm, inv_rho0, B, c0, alpha, beta, eta2 = ctx[:15]
         r = math.sqrt(r2)
         fgrad = gnorm * dw(r * inv_h) / r
-        mj = posm[j, U3]; rhoj = velr[j, U3]
+        mj = F(posm[j, U3]); rhoj = velr[j, U3]
         pij = pri + pressure(rhoj, inv_rho0, B) / (rhoj * rhoj)
         if VISCOSITY:
             vr = (ui - velr[j, U0]) * rx + (vi - velr[j, U1]) * ry + (wi - velr[j, U2]) * rz
@@ -170,7 +170,7 @@ def make_body_force(phys, jit=lambda f: f):
         if kind[i] != MOVING_K and bf[i, UB] >= ZERO:
             return                          # (a negative tag: a fixed piece whose force is recorded)
         rhoi = velr[i, U3]
-        ctx = (posm[i, U3], pressure(rhoi, prm[P_INV_RHO0], prm[P_B]) / (rhoi * rhoi),
+        ctx = (F(posm[i, U3]), pressure(rhoi, prm[P_INV_RHO0], prm[P_B]) / (rhoi * rhoi),
                velr[i, U0], velr[i, U1], velr[i, U2], rhoi, prm[P_H], prm[P_INV_H], prm[P_GNORM],
                prm[P_INV_RHO0], prm[P_B], prm[P_C0], prm[P_ALPHA], prm[P_BETA], prm[P_ETA2],
                contact[U0], contact[U1], contact[U2], bf[i, UB], bf[i, US])
@@ -346,8 +346,10 @@ class FloatingForces:
         if b.name == "cuda":
             self.tag_kernel = _cuda_tag()
             self.reduce_kernel = _cuda_reduce()
-            self.sums = b.zeros((nbodies, 6), F)
-            self.com = b.zeros((nbodies, 3), F)
+            # in the positions' type (float64 in mixed precision): x_i - com is formed there
+            self.P = sim.phys.pos_type
+            self.sums = b.zeros((nbodies, 6), self.P)
+            self.com = b.zeros((nbodies, 3), self.P)
 
     def tag(self, sim):
         """bf[:, BF_BODY] and bf[:, BF_SHARE] of every particle (the order changes at each sort)."""
@@ -397,8 +399,8 @@ class FloatingForces:
         self.tag(sim)
         self.launch(ws.n, s.posm, s.velr, s.kind, ws.cellid, ws.offset, ws.gridn, ws.prm, self.contact, self.bf)
         if self.backend.name == "cuda":
-            self.sums.copy_to_device(np.zeros((self.nb, 6), self.F))
-            self.com.copy_to_device(com.astype(self.F))
+            self.sums.copy_to_device(np.zeros((self.nb, 6), self.P))
+            self.com.copy_to_device(com.astype(self.P))
             n = ws.n
             # under MPI only the particles this rank owns (a halo copy is its owner's)
             owned = ws.dd_owned if sim.decomp is not None else s.kind
