@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 
-from .physics.boundaries import make_wall_force
+from .physics.boundaries import HALF_SPACE_DQ, HALF_SPACE_N, half_space_tables, make_wall_force
 from .physics.diffusion import make_diffusion
 from .physics.eos import make_tait
 from .physics.kernels import make_kernel
@@ -195,6 +195,7 @@ def make_force_particle(phys, jit=_plain):
     LAMINAR = phys.viscosity in ("laminar", "sps")
     SPS = phys.viscosity == "sps"
     REPULSIVE = phys.boundary in ("lennard_jones", "monaghan_kajtar")
+    MIRROR = REPULSIVE and bool(phys.wall_mirror)
     NO_SLIP = phys.wall_slip == "no_slip"
     XSPH = bool(phys.xsph)
     MORRIS = uses_morris(phys)
@@ -203,6 +204,11 @@ def make_force_particle(phys, jit=_plain):
     NPLANES = np.uint32(phys.planes)
     PBASE = np.uint32(P_PLANES); U6 = np.uint32(6); U4 = np.uint32(4); U5 = np.uint32(5)
     plane_force = make_wall_force("lennard_jones", F, jit) if phys.planes else None
+    MIRROR_PLANES = PLANES and bool(phys.wall_mirror)
+    MOLTENI = phys.diffusion == "molteni"
+    FERRARI = phys.diffusion == "ferrari"
+    TBASE = np.uint32(P_PLANES + 6 * phys.planes); TN = np.uint32(HALF_SPACE_N)
+    INV_DQ = F(1.0 / HALF_SPACE_DQ)
     BETA_MAX = F(6.0)  # Morris et al. cap 1.5 for one wall layer; the DBC layers fill the support: up to 1 + 2.5 / 0.5
     lay = aux_layout(phys)
     T0 = np.uint32(lay["tau"]); X0 = np.uint32(lay["xsph"])
@@ -230,10 +236,30 @@ def make_force_particle(phys, jit=_plain):
                 if not fluid_i:
                     return acc
                 if REPULSIVE:
-                    # a wall particle only pushes (and, no-slip, drags): it is not an SPH neighbour
+                    # a wall particle pushes (and, no-slip, drags); with the mirror it also shows
+                    # fluid particle i its own state, extended hydrostatically, in the SPH sums
                     mj = posm[j, U3]
                     f = wall_force(r2, mi, mj, wall_k, wall_r)
                     ax += f * rx; ay += f * ry; az += f * rz
+                    if MIRROR:
+                        r = math.sqrt(r2)
+                        q = r * inv_h
+                        fgrad = gnorm * dw(q) / r
+                        du = ui - velr[j, U0]; dv = vi - velr[j, U1]; dwz = wi - velr[j, U2]
+                        drho += mj * (du * rx + dv * ry + dwz * rz) * fgrad
+                        # g . (x_k - x_i): p_k = p_i + rho_i g . (x_k - x_i), rho_k = rho_i (+ hydrostatic)
+                        gr = -(gx * rx + gy * ry + gz * rz)
+                        pk = pri + gr / rhoi
+                        if pk < ZERO:
+                            pk = ZERO
+                        s = -mj * (pri + pk) * fgrad
+                        ax += s * rx; ay += s * ry; az += s * rz
+                        volk = mj / rhoi
+                        if SHEPARD:
+                            shep += volk * wnorm * w(q)
+                        if DIFFUSION and not FOURTAKAS:
+                            # Fourtakas: rho_k - rho_i less its hydrostatic part is zero
+                            drho += diffuse(rhoi, rhoi + hyd * gr, r, r2, fgrad, volk, dcoef, eta2, ZERO)
                     if NO_SLIP and (ARTIFICIAL or LAMINAR):
                         r = math.sqrt(r2)
                         fgrad = gnorm * dw(r * inv_h) / r
@@ -326,7 +352,7 @@ def make_force_particle(phys, jit=_plain):
             txx = aux[i, T0] * ir; txy = aux[i, T1] * ir; txz = aux[i, T2] * ir
             tyy = aux[i, T3] * ir; tyz = aux[i, T4] * ir; tzz = aux[i, T5] * ir
         gx = ZERO; gy = ZERO; gz = ZERO
-        if FOURTAKAS:
+        if FOURTAKAS or MIRROR:
             gx = prm[P_GX]; gy = prm[P_GY]; gz = prm[P_GZ]
         ctx = (ui, vi, wi, rhoi, pri, mi, prm[P_INV_H], prm[P_GNORM], prm[P_WNORM],
                inv_rho0, B, prm[P_C0], prm[P_H], prm[P_ALPHA], prm[P_BETA], prm[P_ETA2], prm[P_DHC0],
@@ -340,15 +366,17 @@ def make_force_particle(phys, jit=_plain):
             drho, ax, ay, az, shep, xs, ys, zs = gather_wall(
                 i, posm, velr, kind, (aux, pid, wgeo), cellid, offset, gridn, prm, ctx, zero8)
         if fluid_i:
-            if SHEPARD:
-                shep += mi / rhoi * prm[P_WSELF]
-                inv = ONE / shep
-                drho *= inv; ax *= inv; ay *= inv; az *= inv
+            pax = ZERO; pay = ZERO; paz = ZERO
             if PLANES:
                 # analytic planes (GPUSPH's planes): a_i = f(d) d n within r0 of each plane,
-                # d the distance in front of it (a particle behind a plane is not pushed)
+                # d the distance in front of it (a particle behind a plane is not pushed); with
+                # the mirror, the half-space behind a plane within 2h fills the kernel
+                # (gsph.physics.boundaries.half_space_tables)
                 pk = prm[P_PLANE_K]; pr = prm[P_PLANE_R]
                 xi = posm[i, U0]; yi = posm[i, U1]; zi = posm[i, U2]
+                if MIRROR_PLANES:
+                    reach = TWO * prm[P_H]; sq = prm[P_INV_H] * INV_DQ
+                    gx = prm[P_GX]; gy = prm[P_GY]; gz = prm[P_GZ]
                 k = U0
                 while k < NPLANES:
                     b = np.uint32(PBASE + k * U6)
@@ -356,8 +384,39 @@ def make_force_particle(phys, jit=_plain):
                     dist = (xi - prm[b]) * nx + (yi - prm[np.uint32(b + U1)]) * ny + (zi - prm[np.uint32(b + U2)]) * nz
                     if dist > ZERO and dist < pr:
                         f = plane_force(dist * dist, mi, mi, pk, pr) * dist
-                        ax += f * nx; ay += f * ny; az += f * nz
+                        pax += f * nx; pay += f * ny; paz += f * nz
+                    if MIRROR_PLANES:
+                        if dist > ZERO and dist < reach:
+                            u = dist * sq
+                            t0 = np.uint32(u)
+                            fr = u - F(t0)
+                            t = np.uint32(TBASE + t0)
+                            gam = prm[t] + fr * (prm[np.uint32(t + U1)] - prm[t]); t = np.uint32(t + TN)
+                            Gam = prm[t] + fr * (prm[np.uint32(t + U1)] - prm[t]); t = np.uint32(t + TN)
+                            mnn = prm[t] + fr * (prm[np.uint32(t + U1)] - prm[t]); t = np.uint32(t + TN)
+                            dfe = prm[t] + fr * (prm[np.uint32(t + U1)] - prm[t])
+                            gn = gx * nx + gy * ny + gz * nz
+                            # -(1/rho_i) int (p_i + p_k) grad W dV, p_k = p_i + rho_i g . (x - x_i):
+                            # (2 p_i / rho_i) Gamma n - m_nn (g . n) n - gamma g_t (never a pull)
+                            an = TWO * pri * rhoi * Gam - mnn * gn + gam * gn
+                            if an < ZERO:
+                                an = ZERO
+                            ax += an * nx - gam * gx; ay += an * ny - gam * gy; az += an * nz - gam * gz
+                            # continuity with the resting plane, Shepard share, diffusion towards
+                            # the hydrostatic mirror density rho_i + rho0/c0^2 g . (x - x_i)
+                            drho -= rhoi * Gam * (ui * nx + vi * ny + wi * nz)
+                            if SHEPARD:
+                                shep += gam
+                            if MOLTENI:
+                                drho -= TWO * prm[P_DHC0] * prm[P_HYD] * gn * Gam
+                            if FERRARI:
+                                drho += prm[P_DHC0] * prm[P_HYD] * gn * dfe
                     k = np.uint32(k + U1)
+            if SHEPARD:
+                shep += mi / rhoi * prm[P_WSELF]
+                inv = ONE / shep
+                drho *= inv; ax *= inv; ay *= inv; az *= inv
+            ax += pax; ay += pay; az += paz
             ax += prm[P_GX]; ay += prm[P_GY]; az += prm[P_GZ]
             if XSPH:
                 eps = prm[P_XSPH]
@@ -907,4 +966,5 @@ def make_params(case, phys) -> np.ndarray:
                 n = np.asarray(gm.normal, float)
                 n = n / np.linalg.norm(n)
                 planes += list(gm.point) + [0.0] * (3 - phys.dim) + list(n) + [0.0] * (3 - phys.dim)
+        planes += list(half_space_tables(phys.kernel, phys.dim, h).ravel())
     return np.array([values[k] for k in PARAM_NAMES] + planes, dtype=phys.float_type)

@@ -1,9 +1,11 @@
 """Analytic planes (GPUSPH's planes: [[geometry]] shape = "plane", fill = "analytic"): no
-particles, a Lennard-Jones push along the normal within r0 of the plane. A 2D column in a box of
-three planes stays inside them (GSPH_TEST_SLOW=1); the CUDA simulator gives the CPU's state; bad input is named;
-the single-precision force kernel with planes holds no float64 (PTX in test_ptx.py)."""
-
-import os
+particles, a Lennard-Jones push along the normal within r0 of the plane and, with the wall mirror
+(physics.wall_mirror), the half-space behind the plane filling the kernel of the fluid within 2h
+of it. A 2D column in a box of three planes holds for 2 s: nobody crosses a plane, max |v| stays
+below 5% of sqrt(g H) after the start and the pressure is within 5% of hydrostatic (as the
+particle walls, tests/test_models_walls.py); the half-space integrals match a lattice of wall
+particles behind a plane; the CUDA simulator gives the CPU's state; bad input is named; the
+single-precision force kernel with planes holds no float64 (PTX in test_ptx.py)."""
 
 import numpy as np
 import pytest
@@ -13,6 +15,7 @@ from gsph.case import CaseError, case_from_dict
 from gsph.simulation import Simulation
 
 from test_backends import _run
+from test_models_walls import column_errors
 
 W, H = 0.2, 0.3
 
@@ -29,26 +32,69 @@ def _planes_case(t_end, max_steps=None, precision="double", fluid_hi=(W, H)):
         "physics": {"precision": precision, "diffusion": "molteni", "alpha": 0.1}})
 
 
-@pytest.mark.skipif(os.environ.get("GSPH_TEST_SLOW") != "1", reason="long (set GSPH_TEST_SLOW=1)")
 def test_three_analytic_planes_hold_a_column():
-    case = _planes_case(0.5)
+    from gsph.physics.eos import tait_B
+
+    t_end = 2.0
+    case = _planes_case(t_end)
     sim = Simulation(case, backend=CPU(), write_output=False, log=lambda m: None)
-    assert sim.scene.n_wall == 0 and sim.phys.planes == 3
+    assert sim.scene.n_wall == 0 and sim.phys.planes == 3 and sim.phys.wall_mirror
     sim.integrator.start(sim)
     x_lo = y_lo = np.inf
     x_hi = -np.inf
-    while sim.t < 0.5 * (1 - 1e-12):
+    v_max = 0.0
+    while sim.t < t_end * (1 - 1e-12):
         sim.advance()
-        if sim.step % 25 == 0:
+        if sim.step % 50 == 0:
             s = sim.host_state()
             x_lo = min(x_lo, s.posm[:, 0].min()); x_hi = max(x_hi, s.posm[:, 0].max())
             y_lo = min(y_lo, s.posm[:, 1].min())
+            if sim.t > 0.5:
+                v_max = max(v_max, np.linalg.norm(s.velr[:, :2], axis=1).max())
     s = sim.host_state()
-    speed = np.linalg.norm(s.velr[:, :2], axis=1).max()
-    print(f"analytic planes: lowest y {y_lo:.4f}, x in [{x_lo:.4f}, {x_hi:.4f}], max |v| {speed:.3g} m/s at t = {sim.t:.2f} s")
+    x, y, rho = s.posm[:, 0], s.posm[:, 1], s.velr[:, 3].astype(float)
+    p = tait_B(1000.0, case.c0, 7.0) * ((rho / 1000.0) ** 7 - 1.0)
+    worst, worst_floor, median, H_s = column_errors(x, y, p, case.h, case.sph.dp)
+    print(f"analytic planes: lowest y {y_lo:.4f}, x in [{x_lo:.4f}, {x_hi:.4f}], max |v| after 0.5 s {v_max:.3g} m/s; "
+          f"row pressure error max {100 * worst:.2f}% (rows within 2h of the floor {100 * worst_floor:.2f}%), "
+          f"median {100 * median:.2f}%, free surface {H_s:.4f} m")
     # nobody crossed a plane (the fluid starts dp/2 = 0.01 in front of each)
     assert x_lo > 0.0 and x_hi < W and y_lo > 0.0
-    assert speed < 0.1 * np.sqrt(9.81 * H)
+    assert v_max < 0.05 * np.sqrt(9.81 * H)
+    assert worst < 0.05 and worst_floor < 0.05 and median < 0.05
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_half_space_tables_match_a_wall_lattice(dim):
+    """The half-space integrals behind a plane (gamma, Gamma, m_nn) against the sums over a fine
+    lattice of wall particles filling it, at a few distances d in front of it."""
+    from gsph.physics.boundaries import HALF_SPACE_DQ, half_space_tables
+    from gsph.physics.kernels import make_kernel, norms
+
+    h = 1.0
+    tab = half_space_tables("wendland_c2", dim, h)
+    assert abs(tab[0, 0] - 0.5) < 2e-3 and abs(tab[2, 0] - 0.5) < 2e-3    # half of the kernel, half of I
+    assert np.all(tab[:, -1] == 0.0)
+    w, dw = make_kernel("wendland_c2", float)
+    wn, gn = norms("wendland_c2", dim, h)
+    a = 0.1 * h
+    g = (np.arange(-22, 22) + 0.5) * a
+    axes = [g] * (dim - 1) + [-(np.arange(22) + 0.5) * a]
+    pts = np.stack([m.ravel() for m in np.meshgrid(*axes, indexing="ij")], axis=1)   # z = last axis < 0
+    for k in (3, 10, 20):
+        d = k * HALF_SPACE_DQ * h
+        rel = pts.copy(); rel[:, -1] -= d               # x - x_i, the plane d below x_i
+        r = np.linalg.norm(rel, axis=1)
+        keep = r < 2 * h
+        rel, r = rel[keep], r[keep]
+        W_ = wn * np.array([w(q) for q in r / h])
+        dW = gn * np.array([dw(q) for q in r / h])
+        vol = a ** dim
+        gam = np.sum(W_) * vol
+        grad_n = np.sum(dW * (-rel[:, -1]) / r) * vol   # (grad_i W) . n summed: -Gamma
+        mnn = np.sum(rel[:, -1] * dW * (-rel[:, -1]) / r) * vol
+        for got, want in ((tab[0, k], gam), (tab[1, k], -grad_n), (tab[2, k], mnn)):
+            assert abs(got - want) <= 0.02 * abs(want) + 1e-3, (dim, k, got, want)
 
 
 def test_analytic_planes_cuda_simulator_matches_cpu():

@@ -6,12 +6,14 @@ mdbc             Modified dynamic boundaries (English et al. 2021): the wall den
                  from the fluid around a ghost node (gsph.pairs.make_mdbc_wall,
                  gsph.physics.correction).
 lennard_jones    GPUSPH's repulsive walls (Monaghan 1994): a wall particle k pushes a fluid
-                 particle a within r0 with a_a = D ((r0/r)^12 - (r0/r)^6) x_ak / r^2; walls take
-                 no part in the SPH sums (free slip unless the viscous coupling is on).
+                 particle a within r0 with a_a = D ((r0/r)^12 - (r0/r)^6) x_ak / r^2 (free slip
+                 unless the viscous coupling is on).
 monaghan_kajtar  Monaghan & Kajtar (2009): a_a = K/beta x_ak / r^2 w(r/d) 2 m_k / (m_a + m_k),
                  w the (unnormalised, w(0) = 1) Wendland C2 shape with support 2d, beta = 1
-                 (walls at the fluid spacing); walls take no part in the SPH sums.
+                 (walls at the fluid spacing).
 Both repulsive forces return the acceleration factor f with a_a = f x_ak (x_ak = x_a - x_k).
+Without the wall mirror (below) the repulsive walls take no part in the SPH sums; with it
+(physics.wall_mirror, the default) they also fill the kernel of the fluid next to them.
 """
 
 import math
@@ -63,10 +65,72 @@ def make_wall_force(name, F, jit=lambda f: f):
 
 def wall_force_defaults(name, g, height, dp):
     """(strength, range) of the repulsive force when the case says 'auto'.
-    Lennard-Jones: D = 5 g H, r0 = dp (GPUSPH's defaults); Monaghan-Kajtar: K = 10 g H, d = dp
-    (K = 2 g H let a hydrostatic column sink to within dp/20 of the wall face)."""
+    Lennard-Jones: D = 5 g H, r0 = dp (GPUSPH's defaults: no push at the resting spacing dp
+    between the fluid and the first wall row). Monaghan-Kajtar: K = 10 g H, d = dp/2: its
+    support 2d is that spacing too (with d = dp it pushed the resting fluid 0.35 dp off the
+    walls, narrowing the tank; K = 2 g H let a column without the mirror sink to dp/20 of the face)."""
     if name == "lennard_jones":
         return 5.0 * g * height, dp
     if name == "monaghan_kajtar":
-        return 10.0 * g * height, dp
+        return 10.0 * g * height, 0.5 * dp
     return 0.0, dp
+
+
+# ---------------------------------------------------------------------------------------------
+# The wall mirror (physics.wall_mirror, repulsive walls and analytic planes). Walls outside the
+# SPH sums leave a fluid particle within 2h of them a truncated kernel: its pressure gradient
+# pushes it into the wall by ~2 p / (rho h), its continuity ignores the wall and the density
+# diffusion pulls it off hydrostatic. The mirror fills the wall's share of the kernel with the
+# particle's own state extended hydrostatically (the per-pair form of Adami et al. 2012):
+#   p_k = max(p_i + rho_i g . (x_k - x_i), 0),  rho_k = rho_i + rho0/c0^2 g . (x_k - x_i),
+# v_k the wall's velocity; a wall particle k then contributes to i's continuity, pressure gradient,
+# Shepard sum and density diffusion as a fluid neighbour with that state would. The repulsive
+# force stays, for impacts. An analytic plane has no particles: its share is the integral over the
+# half-space behind it (HALF_SPACE_TABLES, functions of the distance d in front of it).
+
+HALF_SPACE_TABLES = ("gamma", "Gamma", "m_nn", "d_ferrari")
+HALF_SPACE_N = 41     # samples of d / h in [0, 2]
+HALF_SPACE_DQ = 2.0 / (HALF_SPACE_N - 1)
+
+
+def half_space_tables(kernel: str, dim: int, h: float) -> "np.ndarray":
+    """(len(HALF_SPACE_TABLES), HALF_SPACE_N) integrals over the half-space behind a plane at the
+    distance d = q h in front of a particle (q = 0, dq, ..., 2), n the plane's unit normal into
+    the fluid, z = (x - x_i) . n < -d in the half-space, grad W = grad_i W(x_i - x), r = |x - x_i|:
+        gamma     = int W dV                       (the Shepard share)
+        Gamma     = int_plane W dA, so that int grad W dV = -Gamma n
+        m_nn      = int z (grad W . n) dV          (the normal part of int (x - x_i) (x) grad W dV)
+        d_ferrari = int z (-W'(r)) dV              (Ferrari's weight)
+    and, by parts, the tangential part of int (x - x_i) (x) grad W dV is gamma and Molteni's
+    weight int z (-W'(r) / r) dV is -Gamma. Midpoint sums on a (z, s) grid behind the plane (s
+    along it: a line in 2D, rings in 3D)."""
+    import numpy as np
+
+    from .kernels import make_kernel, norms
+
+    w, dw = make_kernel(kernel, float)
+    wnorm, gnorm = norms(kernel, dim, h)
+    qs = np.linspace(0.0, 2.0, 4001)
+    wt = np.array([w(q) for q in qs]) * wnorm            # W(r)
+    dwt = np.array([dw(q) for q in qs]) * gnorm          # W'(r) <= 0
+    nz, ns = 400, 400
+    out = np.zeros((len(HALF_SPACE_TABLES), HALF_SPACE_N))
+    ds = 2.0 * h / ns
+    s = (np.arange(ns) + 0.5) * ds
+    line = np.full(ns, 2.0 * ds) if dim == 2 else 2.0 * np.pi * s * ds     # s and -s, or a ring
+    for k in range(HALF_SPACE_N - 1):
+        d = k * HALF_SPACE_DQ * h
+        dz = (2.0 * h - d) / nz
+        z = -d - (np.arange(nz) + 0.5) * dz
+        Z, S = np.meshgrid(z, s, indexing="ij")
+        R = np.hypot(Z, S)
+        inside = R < 2.0 * h
+        Wv = np.where(inside, np.interp(R / h, qs, wt), 0.0)
+        Dv = np.where(inside, np.interp(R / h, qs, dwt), 0.0)
+        dV = line[None, :] * dz
+        out[0, k] = np.sum(Wv * dV)
+        out[2, k] = np.sum(-Dv * Z * Z / R * dV)
+        out[3, k] = np.sum(-Dv * Z * dV)
+        rp = np.hypot(d, s)
+        out[1, k] = np.sum(np.where(rp < 2.0 * h, np.interp(rp / h, qs, wt), 0.0) * line)
+    return out

@@ -29,6 +29,7 @@ class Physics:
     periodic_x: bool = False
     periodic_y: bool = False
     planes: int = 0                    # analytic planes ([[geometry]] fill = "analytic"): a loop of this length
+    wall_mirror: bool = True           # repulsive walls and planes fill the fluid's kernel (gsph.physics.boundaries)
 
     @property
     def float_type(self):
@@ -46,10 +47,12 @@ class Physics:
         periodic = "".join(a for a, on in (("x", self.periodic_x), ("y", self.periodic_y)) if on)
         return (f"{self.dim}D {self.precision}, kernel {self.kernel}, viscosity {self.viscosity}, "
                 f"diffusion {self.diffusion}, shepard {'on' if self.shepard else 'off'}, "
-                f"boundary {self.boundary} ({self.wall_slip.replace('_', '-')}), Tait gamma {self.gamma:g}, "
+                f"boundary {self.boundary} ({self.wall_slip.replace('_', '-')}), "
+                + ("wall mirror on, " if self.wall_mirror and self.repulsive_walls else "")
+                + f"Tait gamma {self.gamma:g}, "
                 f"density re-init {self.density_reinit}, xsph {'on' if self.xsph else 'off'}, "
                 f"periodic {periodic or 'none'}"
-                + (f", analytic planes {self.planes}" if self.planes else ""))
+                + (f", analytic planes {self.planes}{' (mirror)' if self.wall_mirror else ''}" if self.planes else ""))
 
     @classmethod
     def from_case(cls, case) -> "Physics":
@@ -60,4 +63,4 @@ class Physics:
                    boundary=p.boundary, gamma=float(p.gamma), wall_slip=p.wall_slip,
                    density_reinit=p.density_reinit, xsph=p.xsph > 0,
                    periodic_x="x" in periodic, periodic_y="y" in periodic,
-                   planes=sum(g.fill == "analytic" for g in case.geometry))
+                   planes=sum(g.fill == "analytic" for g in case.geometry), wall_mirror=p.wall_mirror)
