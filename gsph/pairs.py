@@ -929,7 +929,7 @@ def make_params(case, phys) -> np.ndarray:
     wall_k, wall_r = 0.0, dp
     if phys.boundary in ("lennard_jones", "monaghan_kajtar"):
         gv = max(-case.gravity[case.vertical], 0.0) or math.sqrt(sum(x * x for x in case.gravity))
-        wall_k, wall_r = wall_force_defaults(phys.boundary, gv, case.fluid_height, dp)
+        wall_k, wall_r = wall_force_defaults(phys.boundary, gv, case.fluid_height, dp, phys.wall_mirror)
         if p.wall_strength != "auto":
             wall_k = p.wall_strength
         if p.wall_range != "auto":

@@ -7,6 +7,8 @@ particle walls, tests/test_models_walls.py); the half-space integrals match a la
 particles behind a plane; the CUDA simulator gives the CPU's state; bad input is named; the
 single-precision force kernel with planes holds no float64 (PTX in test_ptx.py)."""
 
+import os
+
 import numpy as np
 import pytest
 
@@ -127,3 +129,31 @@ def test_bad_analytic_plane_is_named(change, words):
         case_from_dict(data)
     text = str(e.value)
     assert "geometry.0" in text and words in text, text
+
+
+PTX_SCRIPT = r"""
+import json
+from gsph.physics.record import Physics
+from gsph.cuda.ptx import force_kernel_ptx, count_f64, count_wraparound, registers
+rows = []
+for p in (Physics(dim=2, precision="single", planes=3, diffusion="molteni", shepard=True),
+          Physics(dim=3, precision="single", planes=2, diffusion="ferrari", boundary="lennard_jones")):
+    ptx = force_kernel_ptx(p)
+    rows.append(dict(physics=p.describe(), f64=count_f64(ptx), selp=count_wraparound(ptx), registers=registers(ptx)))
+print(json.dumps(rows))
+"""
+
+
+def test_mirror_force_kernel_ptx_is_single_precision():
+    """The wall mirror's plane branches (Molteni, Ferrari, Shepard) and particle-wall branch in
+    single precision: no float64, no signed-index wraparound (as tests/test_ptx.py)."""
+    import json
+    import subprocess
+    import sys
+
+    env = dict(os.environ, NUMBA_ENABLE_CUDASIM="0")
+    proc = subprocess.run([sys.executable, "-c", PTX_SCRIPT], capture_output=True, text=True, env=env, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    for r in json.loads(proc.stdout.strip().splitlines()[-1]):
+        print(f"force kernel PTX: {r['physics']}: {r['registers']} registers, {r['f64']} f64, {r['selp']} selp.b64")
+        assert r["f64"] == 0 and r["selp"] == 0, r

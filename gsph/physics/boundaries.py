@@ -63,16 +63,17 @@ def make_wall_force(name, F, jit=lambda f: f):
     raise ValueError(f"boundary {name!r} has no repulsive force; repulsive models: {', '.join(REPULSIVE)}")
 
 
-def wall_force_defaults(name, g, height, dp):
+def wall_force_defaults(name, g, height, dp, mirror=True):
     """(strength, range) of the repulsive force when the case says 'auto'.
     Lennard-Jones: D = 5 g H, r0 = dp (GPUSPH's defaults: no push at the resting spacing dp
-    between the fluid and the first wall row). Monaghan-Kajtar: K = 10 g H, d = dp/2: its
-    support 2d is that spacing too (with d = dp it pushed the resting fluid 0.35 dp off the
-    walls, narrowing the tank; K = 2 g H let a column without the mirror sink to dp/20 of the face)."""
+    between the fluid and the first wall row). Monaghan-Kajtar: K = 10 g H; with the wall mirror
+    d = dp/2, its support 2d that spacing too (d = dp pushed the resting fluid 0.35 dp off the
+    walls, narrowing the tank); without it d = dp (d = dp/2 lets a column through the floor,
+    K = 2 g H let it sink to dp/20 of the face)."""
     if name == "lennard_jones":
         return 5.0 * g * height, dp
     if name == "monaghan_kajtar":
-        return 10.0 * g * height, 0.5 * dp
+        return 10.0 * g * height, (0.5 * dp if mirror else dp)
     return 0.0, dp
 
 
