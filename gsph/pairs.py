@@ -18,7 +18,8 @@ import math
 
 import numpy as np
 
-from .physics.boundaries import HALF_SPACE_DQ, HALF_SPACE_N, half_space_tables, make_wall_force
+from .physics.boundaries import (HALF_SPACE_DQ, HALF_SPACE_N, HALF_SPACE_TABLES, PLANE_RAYS, half_space_tables,
+                                 make_wall_force, ray_tables)
 from .physics.diffusion import make_diffusion
 from .physics.eos import make_tait
 from .physics.kernels import make_kernel
@@ -182,6 +183,88 @@ def make_gather(phys, body, jit=_plain):
     return jit(gather)
 
 
+def make_plane_union(phys, jit=_plain):
+    """plane_union(xi, yi, zi, prm, gx, gy, gz): for a point within 2h of two or more analytic
+    planes, the integrals over the union of the half-spaces behind them less their sum (the
+    overlap the single half-space integrals count twice), by the ray quadrature of
+    gsph.physics.boundaries (RAY_TABLES, PLANE_RAYS directions): (d gamma, d int grad W (3),
+    d int (g . (x - x_i)) grad W (3), d int (g . (x - x_i)) (-W'/r), d int (g . (x - x_i)) (-W'))."""
+    F = phys.float_type
+    ZERO = F(0.0); ONE = F(1.0); TWO = F(2.0); HALF = F(0.5)
+    U0 = np.uint32(0); U1 = np.uint32(1); U2 = np.uint32(2); U3 = np.uint32(3); U4 = np.uint32(4); U5 = np.uint32(5)
+    U6 = np.uint32(6)
+    THREE_D = phys.dim == 3
+    NR = PLANE_RAYS[phys.dim]
+    NRAYS = np.uint32(NR)
+    NPLANES = np.uint32(phys.planes)
+    PBASE = np.uint32(P_PLANES)
+    TN = np.uint32(HALF_SPACE_N)
+    RBASE = np.uint32(P_PLANES + 6 * phys.planes + len(HALF_SPACE_TABLES) * HALF_SPACE_N)
+    INV_DQ = F(1.0 / HALF_SPACE_DQ)
+    DTH = F(2.0 * math.pi / NR)
+    INV_N = F(1.0 / NR)
+    GOLDEN = F(math.pi * (3.0 - math.sqrt(5.0)))
+    WEIGHT = F((4.0 * math.pi if THREE_D else 2.0 * math.pi) / NR)
+
+    def interp(prm, base, u):
+        t0 = np.uint32(u)
+        fr = u - F(t0)
+        t = np.uint32(base + t0)
+        return prm[t] + fr * (prm[np.uint32(t + U1)] - prm[t])
+
+    interp = jit(interp)
+
+    def plane_union(xi, yi, zi, prm, gx, gy, gz):
+        reach = TWO * prm[P_H]; sq = prm[P_INV_H] * INV_DQ
+        dA = ZERO; gvx = ZERO; gvy = ZERO; gvz = ZERO; mgx = ZERO; mgy = ZERO; mgz = ZERO
+        sB = ZERO; sC = ZERO
+        m = U0
+        while m < NRAYS:
+            fm = F(m)
+            if THREE_D:
+                uz = ONE - (TWO * fm + ONE) * INV_N
+                rs = math.sqrt(max(ONE - uz * uz, ZERO))
+                ph = fm * GOLDEN
+                ux = rs * math.cos(ph); uy = rs * math.sin(ph)
+            else:
+                th = (fm + HALF) * DTH
+                ux = math.cos(th); uy = math.sin(th); uz = ZERO
+            tmin = reach
+            a = ZERO; bb = ZERO; c = ZERO
+            k = U0
+            while k < NPLANES:
+                b = np.uint32(PBASE + k * U6)
+                nx = prm[np.uint32(b + U3)]; ny = prm[np.uint32(b + U4)]; nz = prm[np.uint32(b + U5)]
+                dist = (xi - prm[b]) * nx + (yi - prm[np.uint32(b + U1)]) * ny + (zi - prm[np.uint32(b + U2)]) * nz
+                un = ux * nx + uy * ny + uz * nz
+                if dist > ZERO and dist < reach and un < ZERO:
+                    t = dist / (-un)
+                    if t < reach:
+                        q = t * sq
+                        a -= interp(prm, RBASE, q)
+                        bb -= interp(prm, np.uint32(RBASE + TN), q)
+                        c -= interp(prm, np.uint32(RBASE + TN + TN), q)
+                        if t < tmin:
+                            tmin = t
+                k = np.uint32(k + U1)
+            if tmin < reach:
+                q = tmin * sq
+                a += interp(prm, RBASE, q)
+                bb += interp(prm, np.uint32(RBASE + TN), q)
+                c += interp(prm, np.uint32(RBASE + TN + TN), q)
+                ug = ux * gx + uy * gy + uz * gz
+                dA += a
+                gvx += ux * bb; gvy += uy * bb; gvz += uz * bb
+                cg = ug * c
+                mgx += ux * cg; mgy += uy * cg; mgz += uz * cg
+                sB += ug * bb; sC += cg
+            m = np.uint32(m + U1)
+        return (WEIGHT * dA, -WEIGHT * gvx, -WEIGHT * gvy, -WEIGHT * gvz,
+                -WEIGHT * mgx, -WEIGHT * mgy, -WEIGHT * mgz, -WEIGHT * sB, -WEIGHT * sC)
+
+    return jit(plane_union)
+
+
 def make_force_particle(phys, jit=_plain):
     """The gather pass: d rho/dt and dv/dt of particle i from its neighbours (and, with XSPH,
     the position correction into aux)."""
@@ -205,6 +288,8 @@ def make_force_particle(phys, jit=_plain):
     PBASE = np.uint32(P_PLANES); U6 = np.uint32(6); U4 = np.uint32(4); U5 = np.uint32(5)
     plane_force = make_wall_force("lennard_jones", F, jit) if phys.planes else None
     MIRROR_PLANES = PLANES and bool(phys.wall_mirror)
+    UNION = phys.planes > 1
+    plane_union = make_plane_union(phys, jit) if MIRROR_PLANES and UNION else None
     MOLTENI = phys.diffusion == "molteni"
     FERRARI = phys.diffusion == "ferrari"
     TBASE = np.uint32(P_PLANES + 6 * phys.planes); TN = np.uint32(HALF_SPACE_N)
@@ -377,6 +462,7 @@ def make_force_particle(phys, jit=_plain):
                 if MIRROR_PLANES:
                     reach = TWO * prm[P_H]; sq = prm[P_INV_H] * INV_DQ
                     gx = prm[P_GX]; gy = prm[P_GY]; gz = prm[P_GZ]
+                near = U0
                 k = U0
                 while k < NPLANES:
                     b = np.uint32(PBASE + k * U6)
@@ -387,6 +473,7 @@ def make_force_particle(phys, jit=_plain):
                         pax += f * nx; pay += f * ny; paz += f * nz
                     if MIRROR_PLANES:
                         if dist > ZERO and dist < reach:
+                            near = np.uint32(near + U1)
                             u = dist * sq
                             t0 = np.uint32(u)
                             fr = u - F(t0)
@@ -412,6 +499,19 @@ def make_force_particle(phys, jit=_plain):
                             if FERRARI:
                                 drho += prm[P_DHC0] * prm[P_HYD] * gn * dfe
                     k = np.uint32(k + U1)
+                if MIRROR_PLANES and UNION:
+                    if near > U1:
+                        # an edge or a corner: the half-spaces overlap; add (union - sum)
+                        (dgam, Gx, Gy, Gz, Mx, My, Mz, sB, sC) = plane_union(xi, yi, zi, prm, gx, gy, gz)
+                        c2 = TWO * pri * rhoi
+                        ax -= c2 * Gx + Mx; ay -= c2 * Gy + My; az -= c2 * Gz + Mz
+                        drho += rhoi * (ui * Gx + vi * Gy + wi * Gz)
+                        if SHEPARD:
+                            shep += dgam
+                        if MOLTENI:
+                            drho += TWO * prm[P_DHC0] * prm[P_HYD] * sB
+                        if FERRARI:
+                            drho += prm[P_DHC0] * prm[P_HYD] * sC
             if SHEPARD:
                 shep += mi / rhoi * prm[P_WSELF]
                 inv = ONE / shep
@@ -967,4 +1067,5 @@ def make_params(case, phys) -> np.ndarray:
                 n = n / np.linalg.norm(n)
                 planes += list(gm.point) + [0.0] * (3 - phys.dim) + list(n) + [0.0] * (3 - phys.dim)
         planes += list(half_space_tables(phys.kernel, phys.dim, h).ravel())
+        planes += list(ray_tables(phys.kernel, phys.dim, h).ravel())
     return np.array([values[k] for k in PARAM_NAMES] + planes, dtype=phys.float_type)

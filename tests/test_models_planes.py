@@ -22,7 +22,7 @@ from test_models_walls import column_errors
 W, H = 0.2, 0.3
 
 
-def _planes_case(t_end, max_steps=None, precision="double", fluid_hi=(W, H)):
+def _planes_case(t_end, max_steps=None, precision="double", fluid_hi=(W, H), mirror=True):
     return case_from_dict({
         "schema_version": 1, "case": {"name": "planes"},
         "domain": {"dim": 2, "lo": [-0.05, -0.05], "hi": [W + 0.05, 0.5]},
@@ -31,7 +31,7 @@ def _planes_case(t_end, max_steps=None, precision="double", fluid_hi=(W, H)):
                      {"shape": "plane", "fill": "analytic", "point": [0.0, 0.0], "normal": [2.0, 0.0]},
                      {"shape": "plane", "fill": "analytic", "point": [W, 0.0], "normal": [-1.0, 0.0]}],
         "sph": {"dp": 0.02}, "time": {"t_end": t_end, "max_steps": max_steps},
-        "physics": {"precision": precision, "diffusion": "molteni", "alpha": 0.1}})
+        "physics": {"precision": precision, "diffusion": "molteni", "alpha": 0.1, "wall_mirror": mirror}})
 
 
 def test_three_analytic_planes_hold_a_column():
@@ -63,6 +63,75 @@ def test_three_analytic_planes_hold_a_column():
     # nobody crossed a plane (the fluid starts dp/2 = 0.01 in front of each)
     assert x_lo > 0.0 and x_hi < W and y_lo > 0.0
     assert v_max < 0.05 * np.sqrt(9.81 * H)
+    assert worst < 0.05 and worst_floor < 0.05 and median < 0.05
+
+
+def _box_of_planes_3d(t_end, max_steps=None, W3=0.1, H3=0.15, dp=0.0125):
+    geo = [{"shape": "plane", "fill": "analytic", "point": [0.0, 0.0, 0.0], "normal": [0.0, 0.0, 1.0]}]
+    for a in range(2):
+        n = [0.0, 0.0, 0.0]; n[a] = 1.0
+        geo.append({"shape": "plane", "fill": "analytic", "point": [0.0, 0.0, 0.0], "normal": n})
+        n = [0.0, 0.0, 0.0]; n[a] = -1.0
+        pt = [0.0, 0.0, 0.0]; pt[a] = W3
+        geo.append({"shape": "plane", "fill": "analytic", "point": pt, "normal": n})
+    return case_from_dict({
+        "schema_version": 1, "case": {"name": "planes3d"},
+        "domain": {"dim": 3, "lo": [-0.03, -0.03, -0.03], "hi": [W3 + 0.03, W3 + 0.03, H3 + 0.1]},
+        "fluid": [{"lo": [0.0, 0.0, 0.0], "hi": [W3, W3, H3]}], "geometry": geo,
+        "sph": {"dp": dp}, "time": {"t_end": t_end, "max_steps": max_steps},
+        "physics": {"precision": "double", "diffusion": "molteni", "alpha": 0.1}})
+
+
+def test_box_of_planes_3d_balances_a_resting_column():
+    """3D, five planes (a box): the hydrostatic lattice at rest, one force pass. With the mirror
+    the fluid deeper than 4h is balanced within 1.5 g everywhere (without it the wall rows are
+    pushed by ~2 p / (rho h), 12 g here) and along the vertical edges, where two half-spaces
+    overlap, the horizontal push is under 0.6 g (0.4 g measured; 1.7 g when the overlap is
+    counted twice)."""
+    case = _box_of_planes_3d(1.0, max_steps=1)
+    sim = Simulation(case, backend=CPU(), write_output=False, log=lambda m: None)
+    assert sim.phys.planes == 5
+    sim.integrator.start(sim)
+    ws = sim.ws
+    sim.sort()
+    sim.forces(ws.state.posm, ws.state.velr, ws.state.acc)
+    f = np.asarray(ws.state.kind) == 0
+    x = np.asarray(ws.state.posm)[f, :3]
+    a = np.asarray(ws.state.acc)[f, :3]               # the net rate, gravity included
+    deep = (0.15 - x[:, 2]) > 4 * case.h
+    side = np.sort(np.stack([np.minimum(x[:, 0], 0.1 - x[:, 0]), np.minimum(x[:, 1], 0.1 - x[:, 1])], 1), 1)
+    edge = deep & (side[:, 1] < case.h) & (x[:, 2] > 2 * case.h)
+    net = np.linalg.norm(a[deep], axis=1).max()
+    push = np.linalg.norm(a[edge, :2], axis=1).mean()
+    print(f"3D box of planes at rest: max |net rate| {net:.2f} m/s^2 (deeper than 4h), "
+          f"mean horizontal rate on the vertical edges {push:.2f} m/s^2 ({edge.sum()} particles)")
+    assert edge.sum() >= 8
+    assert net < 1.5 * 9.81
+    assert push < 0.6 * 9.81
+
+
+@pytest.mark.skipif(os.environ.get("GSPH_TEST_SLOW") != "1", reason="long (set GSPH_TEST_SLOW=1)")
+def test_box_of_planes_3d_holds_a_column():
+    from gsph.physics.eos import tait_B
+
+    case = _box_of_planes_3d(1.0)
+    sim = Simulation(case, backend=CPU(), write_output=False, log=lambda m: None)
+    sim.integrator.start(sim)
+    lo, v_max = np.inf, 0.0
+    while sim.t < 1.0 * (1 - 1e-12):
+        sim.advance()
+        if sim.step % 50 == 0:
+            s = sim.host_state()
+            lo = min(lo, s.posm[:, :3].min())
+            if sim.t > 0.3:
+                v_max = max(v_max, np.linalg.norm(s.velr[:, :3], axis=1).max())
+    s = sim.host_state()
+    p = tait_B(1000.0, case.c0, 7.0) * ((s.velr[:, 3].astype(float) / 1000.0) ** 7 - 1.0)
+    worst, worst_floor, median, H_s = column_errors(s.posm[:, 0], s.posm[:, 2], p, case.h, case.sph.dp)
+    print(f"3D box of planes 1 s: rows {100 * worst:.2f}%, floor rows {100 * worst_floor:.2f}%, median {100 * median:.2f}%, "
+          f"max |v| after 0.3 s {v_max:.3g} m/s, lowest coordinate {lo:.4f}")
+    assert lo > 0.0 and s.posm[:, :2].max() < 0.1
+    assert v_max < 0.05 * np.sqrt(9.81 * 0.15)
     assert worst < 0.05 and worst_floor < 0.05 and median < 0.05
 
 
@@ -99,8 +168,9 @@ def test_half_space_tables_match_a_wall_lattice(dim):
             assert abs(got - want) <= 0.02 * abs(want) + 1e-3, (dim, k, got, want)
 
 
-def test_analytic_planes_cuda_simulator_matches_cpu():
-    case = _planes_case(1.0, max_steps=4, fluid_hi=(0.1, 0.16))
+@pytest.mark.parametrize("mirror", [True, False])
+def test_analytic_planes_cuda_simulator_matches_cpu(mirror):
+    case = _planes_case(1.0, max_steps=4, fluid_hi=(0.1, 0.16), mirror=mirror)
     cpu_sim, cpu = _run(case, CPU())
     gpu_sim, gpu = _run(case, CUDA())
     assert cpu_sim.step == gpu_sim.step == 4

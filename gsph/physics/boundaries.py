@@ -135,3 +135,37 @@ def half_space_tables(kernel: str, dim: int, h: float) -> "np.ndarray":
         rp = np.hypot(d, s)
         out[1, k] = np.sum(np.where(rp < 2.0 * h, np.interp(rp / h, qs, wt), 0.0) * line)
     return out
+
+
+# Where a particle is within 2h of two or more planes (an edge or a corner of a box of planes) the
+# half-spaces behind them overlap: their sum counts the overlap twice. The union is integrated
+# along rays instead: along a direction u the region behind the planes starts at
+# t*(u) = min_k d_k / (-u . n_k) (planes with u . n_k < 0), and for a radial kernel the integral
+# along the ray from t* to 2h is a function of t* alone (RAY_TABLES, t^(dim-1) dt):
+#     A(s) = int_s^2h W t^(dim-1) dt,  B(s) = int_s^2h W'(t) t^(dim-1) dt,  C(s) = int_s^2h W'(t) t^dim dt,
+# so that over a region R of such rays (weights w_u summing to the full solid angle)
+#     int_R W = sum w_u A,  int_R grad_i W = -sum w_u u B,  int_R (x - x_i) (x) grad_i W = -sum w_u u u C.
+# The force kernel adds (union - sum of the single half-spaces) by this quadrature, PLANE_RAYS
+# directions, to the exact single half-space integrals.
+RAY_TABLES = ("A", "B", "C")
+PLANE_RAYS = {2: 64, 3: 256}
+
+
+def ray_tables(kernel: str, dim: int, h: float) -> "np.ndarray":
+    """(3, HALF_SPACE_N): A, B, C (RAY_TABLES) at s = q h, q = 0, dq, ..., 2."""
+    import numpy as np
+
+    from .kernels import make_kernel, norms
+
+    w, dw = make_kernel(kernel, float)
+    wnorm, gnorm = norms(kernel, dim, h)
+    t = np.linspace(0.0, 2.0 * h, 8001)
+    W = np.array([w(x / h) for x in t]) * wnorm
+    D = np.array([dw(x / h) for x in t]) * gnorm
+    out = np.zeros((3, HALF_SPACE_N))
+    for j, f in enumerate((W * t ** (dim - 1), D * t ** (dim - 1), D * t ** dim)):
+        # cumulative trapezoid from the end: int_s^2h
+        c = np.concatenate([[0.0], np.cumsum(0.5 * (f[1:] + f[:-1]) * np.diff(t))])
+        tail = c[-1] - c
+        out[j] = np.interp(np.arange(HALF_SPACE_N) * HALF_SPACE_DQ * h, t, tail)
+    return out

@@ -421,8 +421,12 @@ class Plane(Surface):
         return np.all((p >= self.lo) & (p <= self.hi), axis=1)
 
     def excludes(self, p, fill, dp, layers, margin, open_top=False):
-        # the whole half-space behind the plane, not only its layers
+        # the whole half-space behind the plane, not only its layers; fluid exactly `margin` in
+        # front of an analytic plane stays (a tie that rounding decided either way, e.g. at
+        # dp = 0.0125: the fluid must start dp/2 in front of it)
         z = self.height(self.to_local(p))
+        if fill == "analytic":
+            return z < margin * (1.0 - 1e-9)
         return z < margin
 
     def fill_solid(self, dp, layers):
