@@ -26,48 +26,74 @@ sys.path.insert(0, str(ROOT))
 
 from gsph.analysis.waves import front_of  # noqa: E402
 from gsph.backend import CPU, select  # noqa: E402
-from gsph.bench import make_case  # noqa: E402
+from gsph.bench import PhaseTimer, device_free_bytes, make_case, workspace_bytes  # noqa: E402
 from gsph.simulation import Simulation  # noqa: E402
 
 
 def run(args) -> dict:
     case = make_case("dambreak3d", args.dp, args.precision, args.integrator, [f"time.t_end={args.t_end}", *args.set])
     backend = CPU() if args.backend == "cpu" else select(args.backend)
+    free0 = device_free_bytes(backend)
     wall0 = time.perf_counter()
     sim = Simulation(case, backend=backend, write_output=False, log=lambda m: None)
+    free1 = device_free_bytes(backend)   # (the kernels load at their first launch, after this)
+    mem = {"device_bytes_per_particle": None if free0 is None else (free0 - free1) / sim.ws.n,
+           "workspace_bytes_per_particle": workspace_bytes(sim.ws) / sim.ws.n}
     sim.integrator.start(sim)
     times, fronts = [], []
+    sample_wall = [0.0]
 
     def sample():
+        t0 = time.perf_counter()
         s = sim.host_state()
         times.append(sim.t)
         fronts.append(front_of(s.posm[s.kind == 0, 0], 2.0 * case.sph.dp))
+        sample_wall[0] += time.perf_counter() - t0
 
     sample()
     next_t = args.sample
     first = None
+    timer = None
     while sim.t < args.t_end - 1e-12:
         sim.advance()
         if first is None:
             backend.synchronize()
             first = time.perf_counter() - wall0
+            if args.phases:
+                timer = PhaseTimer(sim)   # CUDA events around every pass of the rest of the run
         if sim.t >= next_t - 1e-12:
             sample()
             next_t += args.sample
     backend.synchronize()
     wall = time.perf_counter() - wall0
     n = sim.n_particles
+    phases = {}
+    if timer is not None:
+        # seconds of device time per phase over steps 2..end; 'host' is what the events do not
+        # cover: launch overhead and device idle time at the syncs, and the front samples
+        steps = sim.step - 1
+        phases = {k: v * steps / 1e3 for k, v in timer.ms_per_step(steps).items()}
+        timer.remove()
+        phases["host_and_idle"] = (wall - first) - sum(phases.values())
     out = {"case": "dambreak3d", "dp": args.dp, "particles": int(n), "integrator": args.integrator,
            "precision": args.precision, "backend": backend.describe(), "t_end": sim.t, "steps": sim.step,
            "wall_s": wall, "setup_and_first_step_s": first, "wall_per_sim_s": wall / sim.t,
            "steps_wall_per_sim_s": (wall - first) / sim.t, "dt_mean": sim.t / sim.step,
            "ms_per_step": 1e3 * (wall - first) / max(sim.step - 1, 1),
            "particle_steps_per_s": n * (sim.step - 1) / max(wall - first, 1e-12),
+           "sorts": sim.stats.sorts, "dt_limits": dict(sim.stats.limits), "sample_wall_s": sample_wall[0],
+           "phase_s": phases, "cfl": case.time.cfl, **mem,
+           "euler_every": getattr(sim.integrator, "config", {}).get("euler_every"),
            "time": times, "front": fronts}
     print(f"dambreak3d dp={args.dp} ({n} particles) {args.integrator} {args.precision} on {backend.describe()}: "
           f"t = {sim.t:.4f} s in {sim.step} steps, wall {wall:.1f} s ({first:.1f} s set-up and first step): "
           f"{out['wall_per_sim_s']:.1f} s per simulated s ({out['steps_wall_per_sim_s']:.1f} without set-up), "
-          f"{out['ms_per_step']:.3f} ms/step, front at t_end {fronts[-1]:.4f} m")
+          f"{out['ms_per_step']:.3f} ms/step, front at t_end {fronts[-1]:.4f} m; {sim.stats.sorts} sorts, "
+          f"dt limits {out['dt_limits']}, front samples {sample_wall[0]:.1f} s; memory "
+          f"{mem['device_bytes_per_particle'] or 0:.1f} B/particle on the device, "
+          f"{mem['workspace_bytes_per_particle']:.1f} in the workspace arrays")
+    if phases:
+        print("    seconds by phase: " + ", ".join(f"{k} {v:.2f}" for k, v in phases.items()))
     return out
 
 
@@ -96,6 +122,7 @@ def main(argv=None):
     ap.add_argument("--t-end", type=float, default=1.0)
     ap.add_argument("--sample", type=float, default=0.02)
     ap.add_argument("--set", action="append", default=[], help="extra case overrides key=value")
+    ap.add_argument("--phases", action="store_true", help="time every pass with CUDA events (steps 2..end)")
     ap.add_argument("--json")
     ap.add_argument("--compare", nargs=2, metavar=("RUN", "REFERENCE"))
     args = ap.parse_args(argv)

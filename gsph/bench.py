@@ -18,7 +18,7 @@ fixed number of steps is timed. Reported per row:
 and a CPU row (njit backend, the 2D dam break). A table is printed last; --json writes every
 number. Works on the CPU and in the CUDA simulator (tiny sizes; no timing is asserted anywhere).
 
-Byte models of the force kernel (per particle i; j its candidates in the 27 cells):
+Byte models of the force kernel (per particle i; j its candidates in the 3^3 cells, 5^3 with cells of h):
   compulsory   what must cross DRAM once: posm, velr (32 B), kind (1), cellid (4), acc (16) of
                every particle, and the offsets array once (4 B a cell)
   requested    what the loads ask for from L1: the compulsory bytes of i, 18 offsets (72 B),
@@ -336,7 +336,7 @@ def _count_launcher(sim):
 
 def neighbour_stats(sim) -> dict:
     """Neighbours inside 2h per particle (mean, max; all and fluid), candidates per particle
-    (the particles of the 27 cells searched), and the force kernel's FLOP and byte counts."""
+    (the particles of the (2R + 1)^dim cells searched), and the force kernel's FLOP and byte counts."""
     ws, b = sim.ws, sim.backend
     s = ws.state
     out = b.zeros((ws.n, 2), np.uint32)
@@ -347,10 +347,12 @@ def neighbour_stats(sim) -> dict:
     offset = b.to_host(ws.offset).astype(np.int64)
     nx, ny, nz = ws.grid.ncell
     per_cell = np.diff(offset).reshape(nz, ny, nx)
-    pad = np.pad(per_cell, 1)
-    box = sum(pad[1 + dz:1 + dz + nz, 1 + dy:1 + dy + ny, 1 + dx:1 + dx + nx]
-              for dz in (-1, 0, 1) for dy in (-1, 0, 1) for dx in (-1, 0, 1)) if sim.phys.dim == 3 else \
-        sum(pad[1:1 + nz, 1 + dy:1 + dy + ny, 1 + dx:1 + dx + nx] for dy in (-1, 0, 1) for dx in (-1, 0, 1))
+    R = sim.phys.cell_reach
+    pad = np.pad(per_cell, R)
+    near = range(-R, R + 1)
+    box = sum(pad[R + dz:R + dz + nz, R + dy:R + dy + ny, R + dx:R + dx + nx]
+              for dz in near for dy in near for dx in near) if sim.phys.dim == 3 else \
+        sum(pad[R:R + nz, R + dy:R + dy + ny, R + dx:R + dx + nx] for dy in near for dx in near)
     cand = box.reshape(-1)[cellid]
     fluid = kind == 0
     nf, nw = counts[:, 0], counts[:, 1]
@@ -368,7 +370,9 @@ def neighbour_stats(sim) -> dict:
         "candidates_mean": float(cand.mean()),
         "force_flops": int(flops),
         "force_bytes_compulsory": int(BYTES_OWN * n + 4 * offset.size),
-        "force_bytes_requested": int((BYTES_OWN + BYTES_OFFSETS_READ) * n + BYTES_CANDIDATE * cand.sum()
+        # two offsets a row of cells: 9 rows (18 offsets) with cells of 2h, 25 with cells of h
+        "force_bytes_requested": int((BYTES_OWN + BYTES_OFFSETS_READ * (2 * R + 1) ** (sim.phys.dim - 1) // 9) * n
+                                     + BYTES_CANDIDATE * cand.sum()
                                      + BYTES_NEIGHBOUR * computed),
     }
 
@@ -377,7 +381,9 @@ def time_force_kernel(sim, repeats=7, launches=5) -> float:
     """ms of one force pass on the current state (median over repeats of the mean of launches)."""
     ws, k = sim.ws, sim.kernels
     s = ws.state
-    acc = ws.acc_p
+    acc = getattr(ws, "acc_p", None)
+    if acc is None:   # the predictor-corrector has no acc_p: its rates go to state.acc
+        acc = s.acc
     if not _real_gpu(sim.backend):  # the CPU and the simulator: one launch tells enough
         repeats, launches = 1, 1
     k.forces(ws, s.posm, s.velr, acc)
@@ -394,10 +400,10 @@ def time_force_kernel(sim, repeats=7, launches=5) -> float:
 # -------------------------------------------------------------------------------- the rows
 def run_row(backend, scene: str, dp: float, steps: int, warmup: int, phases: bool = True,
             force_repeats: int = 7, precision: str = "single", integrator: str = "predictor_corrector",
-            log=print) -> dict:
+            log=print, overrides=()) -> dict:
     from .simulation import Simulation
 
-    case = make_case(scene, dp, precision, integrator)
+    case = make_case(scene, dp, precision, integrator, overrides)
     free0 = device_free_bytes(backend)
     t0 = time.perf_counter()
     sim = Simulation(case, backend=backend, write_output=False, log=lambda m: None)
@@ -539,7 +545,8 @@ def parse_count(text: str) -> int:
 
 
 def run_bench(backend, scenes=SCENES, counts=DEFAULT_N, dps=None, steps=50, warmup=10, phases=True,
-              cpu=True, cpu_dp_over_a=40.0, cpu_steps=200, memory_margin=0.8, json_path=None, log=print) -> dict:
+              cpu=True, cpu_dp_over_a=40.0, cpu_steps=200, memory_margin=0.8, json_path=None, log=print,
+              integrator="predictor_corrector", overrides=()) -> dict:
     """The whole benchmark; returns (and writes to json_path) every number."""
     for s in scenes:
         if s not in SCENES:
@@ -547,6 +554,7 @@ def run_bench(backend, scenes=SCENES, counts=DEFAULT_N, dps=None, steps=50, warm
     info = card(backend)
     bw = copy_bandwidth(backend)
     result = dict(card=info, backend=backend.describe(), copy_bandwidth=bw, date=time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+                  integrator=integrator, overrides=list(overrides),
                   host=platform.node(), steps=steps, warmup=warmup, rows=[], skipped=[], cpu=None,
                   flop_model=dict(candidate=FLOP_CANDIDATE, pair=FLOP_PAIR, fluid_pair=FLOP_FLUID_PAIR,
                                   diffusion=FLOP_DIFFUSION),
@@ -560,7 +568,8 @@ def run_bench(backend, scenes=SCENES, counts=DEFAULT_N, dps=None, steps=50, warm
         # compile and load every kernel first (a small run of each scene), so that the memory
         # measured for a row is the row's arrays, not modules and their local-memory reserve
         for scene in scenes:
-            run_row(backend, scene, 0.03, 2, 2, phases=phases, log=lambda m: None)
+            run_row(backend, scene, 0.03, 2, 2, phases=phases, log=lambda m: None, integrator=integrator,
+                    overrides=overrides)
     for scene in scenes:
         targets = [(None, dp) for dp in dps] if dps else [(n, None) for n in counts]
         for target, dp in targets:
@@ -573,7 +582,8 @@ def run_bench(backend, scenes=SCENES, counts=DEFAULT_N, dps=None, steps=50, warm
                         f"{free / 1e9:.1f} GB free)")
                     result["skipped"].append(dict(scene=scene, target=target, dp=dp))
                     continue
-            row = run_row(backend, scene, dp, steps, warmup, phases=phases, log=log)
+            row = run_row(backend, scene, dp, steps, warmup, phases=phases, log=log, integrator=integrator,
+                          overrides=overrides)
             row["target"] = target
             result["rows"].append(row)
             if row["device_bytes_per_particle"]:

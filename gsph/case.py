@@ -105,6 +105,7 @@ class SPH(_Model):
     h_over_dp: Annotated[float, Field(gt=0.5, le=3.0)] = Field(1.3, description="Smoothing length over particle spacing; support radius is 2 h.")
     kernel: Literal["wendland_c2", "cubic_spline", "quadratic", "gaussian"] = Field("wendland_c2", description="Smoothing kernel: Wendland C2, cubic spline, GPUSPH's quadratic, or a Gaussian truncated at 2h.")
     cell_skin: Annotated[float, Field(ge=0, le=1)] = Field(0.1, description="Extra cell size beyond the support 2h, as a fraction of 2h; particles may move skin/2 between rebuilds.")
+    cell_size: Literal["2h", "h"] = Field("2h", description="Cell size of the neighbour search: '2h' (cells of 2h (1 + cell_skin), the particle's cell and the 3^dim around it are searched) or 'h' (cells of h (1 + cell_skin), 5^dim searched: about 0.6 of the candidates of '2h' at the same skin, more cells to visit). Single-rank runs only for 'h' (the MPI halo is one cell column).")
     reuse_cells: bool = Field(True, description="Reuse the cell lists while no particle can have moved half a skin (fewer sorts; a different summation order than a sort every step, so results differ at rounding level). Off: sort every step (as decomposed runs always do).")
 
 
@@ -357,10 +358,12 @@ class Case(_Model):
                 problems.append(f"domain.periodic: the tank has walls across the periodic axis {axis!r}; use solids as plates instead")
             elif self.domain.lo is not None and self.domain.hi is not None:
                 a = "xy".index(axis)
-                cell = 2.0 * self.h * (1.0 + self.sph.cell_skin)
-                if math.floor((self.domain.hi[a] - self.domain.lo[a]) / cell) < 3:
+                reach = 2 if self.sph.cell_size == "h" else 1
+                cell = 2.0 * self.h * (1.0 + self.sph.cell_skin) / reach
+                if math.floor((self.domain.hi[a] - self.domain.lo[a]) / cell) < 2 * reach + 1:
                     problems.append(f"domain.periodic: the domain is {self.domain.hi[a] - self.domain.lo[a]!r} m long along {axis!r}; "
-                                    f"a periodic axis needs at least 3 cells of 2h (1 + sph.cell_skin) = {cell:.4g} m")
+                                    f"a periodic axis needs at least {2 * reach + 1} cells of "
+                                    f"{self.sph.cell_size} (1 + sph.cell_skin) = {cell:.4g} m (sph.cell_size = {self.sph.cell_size!r})")
         if len(set(self.domain.periodic)) != len(self.domain.periodic):
             problems.append(f"domain.periodic: an axis is repeated in {self.domain.periodic!r}")
         if self.physics.nu is not None and self.physics.mu is not None:

@@ -53,6 +53,10 @@ def parser() -> argparse.ArgumentParser:
     b.add_argument("--dp", type=float, nargs="+", default=None, help="particle spacings instead of --n")
     b.add_argument("--steps", type=int, default=50, help="timed steps per row (after the warm-up)")
     b.add_argument("--warmup", type=int, default=10, help="steps before timing (compilation, first sort)")
+    b.add_argument("--integrator", choices=("predictor_corrector", "symplectic", "verlet"),
+                   default="predictor_corrector", help="time integrator of the timed steps")
+    b.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="a case override for every scene, e.g. --set sph.cell_size='\"h\"'")
     b.add_argument("--no-phases", action="store_true", help="skip the instrumented run of the per-phase times")
     b.add_argument("--no-cpu", action="store_true", help="skip the CPU row (njit, 2D dam break)")
     b.add_argument("--cpu-dp", type=float, default=40.0, metavar="A_OVER_DP",
@@ -206,7 +210,7 @@ def _bench(args) -> int:
         return 2
     run_bench(be, scenes=args.scenes, counts=counts, dps=args.dp, steps=args.steps, warmup=args.warmup,
               phases=not args.no_phases, cpu=not args.no_cpu, cpu_dp_over_a=args.cpu_dp, cpu_steps=args.cpu_steps,
-              json_path=args.json)
+              json_path=args.json, integrator=args.integrator, overrides=args.set)
     return 0
 
 

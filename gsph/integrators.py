@@ -18,7 +18,9 @@ from __future__ import annotations
 class PredictorCorrector:
     name = "predictor_corrector"
     force_passes = 2
-    scratch = ("posm_p", "velr_p", "acc_p")  # the workspace arrays it uses besides the state
+    # the workspace arrays it uses besides the state: the midpoint rates overwrite state.acc
+    # (the rates at t are spent once the predictor has used them), so no acc_p
+    scratch = ("posm_p", "velr_p")
 
     def start(self, sim):
         sim.check()
@@ -30,9 +32,9 @@ class PredictorCorrector:
         a2, v2 = sim.reduce_stats("rates at the start of the step")
         dt = sim.time_step(a2, v2)
         k.predict(ws, dt)
-        sim.forces(ws.posm_p, ws.velr_p, ws.acc_p)
+        sim.forces(ws.posm_p, ws.velr_p, ws.state.acc)
         self.correct(sim, dt)
-        sim.check(acc=ws.acc_p)
+        sim.check()
         return dt
 
     def correct(self, sim, dt):

@@ -23,6 +23,7 @@ Stats = namedtuple("Stats", "a2 v2 drho bad problem lost")
 PARTICLE_WORK = ("posm_p", "velr_p", "acc_p", "cellid", "aux", "rho_buf", "lost_code")
 
 
+
 class Workspace:
     """The arrays of one run on one backend (attributes set by `KernelsBase.workspace`)."""
 
@@ -42,7 +43,8 @@ class KernelsBase:
         exact = self._jit(fastmath=False)
         predict, correct, correct_symplectic, verlet = make_updates(F, fast)
         self.launch_forces = b.launcher(pairs.make_force_particle(phys, fast))
-        self.launch_cells = b.launcher(pairs.make_cell_of(phys, exact))
+        self.cell_fn = pairs.make_cell_of(phys, exact)
+        self.launch_cells = b.launcher(self.cell_fn)
         self.launch_predict = b.launcher(predict)
         self.launch_correct = b.launcher(correct)
         self.launch_correct_symplectic = b.launcher(correct_symplectic)
@@ -52,13 +54,14 @@ class KernelsBase:
         self.models = ModelPasses(b, phys, fast)  # the model menu's extra passes (gsph.model_passes)
         self.compiled = ["forces", "cells", "predict", "correct", "correct_symplectic", "verlet", "stats"] + self.models.compiled
 
-    def workspace(self, state, grid, prm, scratch=("posm_p", "velr_p", "acc_p")):
+    def workspace(self, state, grid, prm, scratch=("posm_p", "velr_p")):
         """Device buffers for a run: the state, its spare (the last good state after a sort),
         the integrator's scratch arrays (`scratch`: which of posm_p, velr_p, acc_p it uses) and
         the cell arrays."""
         b = self.backend
         ws = Workspace()
         ws.n = state.n
+        state = state.with_pid_dtype()
         ws.state = ParticleState(**{k: b.to_device(getattr(state, k)) for k in ARRAYS})
         ws.spare = ParticleState(**{k: b.empty(getattr(state, k).shape, getattr(state, k).dtype) for k in ARRAYS})
         for name in scratch:
@@ -66,7 +69,6 @@ class KernelsBase:
                 raise ValueError(f"workspace scratch {name!r}: allowed posm_p, velr_p, acc_p")
             setattr(ws, name, b.empty(state.posm.shape, self.F))
         ws.cellid = b.empty((ws.n,), np.uint32)
-        ws.lost_code = b.zeros((ws.n,), np.uint32)
         ws.no_mask = b.zeros((1,), np.uint8)
         ws.grid = grid
         ws.gridf = b.to_device(grid.gridf.astype(self.F))
@@ -79,7 +81,12 @@ class KernelsBase:
         return ws
 
     def _init_workspace(self, ws):
-        pass
+        ws.lost_code = self.backend.zeros((ws.n,), np.uint32)
+
+    def lost_code(self, ws):
+        """The per-particle uint32 buffer of the lost-particle codes (a backend may lend one of
+        its sort's buffers, which is free outside the sort)."""
+        return ws.lost_code
 
     particle_work = PARTICLE_WORK
 
@@ -91,8 +98,8 @@ class KernelsBase:
         n = ws.n
         self.launch_lost(n, s.posm if posm is None else posm, s.velr if velr is None else velr,
                          s.acc if acc is None else acc, s.kind, ws.gridf, ws.prm,
-                         ws.no_mask if mask is None else mask, np.int32(mask is not None), ws.lost_code)
-        lists, counts = ops.select(ws.lost_code, n, 2)
+                         ws.no_mask if mask is None else mask, np.int32(mask is not None), self.lost_code(ws))
+        lists, counts = ops.select(self.lost_code(ws), n, 2)
         return lists[0], lists[1], int(counts[0]), int(counts[1])
 
     def compact(self, ws, ops, keep, m: int):
@@ -131,11 +138,12 @@ class KernelsBase:
 
     def correct(self, ws, dt):
         s = ws.state
-        self.launch_correct(ws.n, s.posm, s.velr, ws.acc_p, s.kind, self.F(dt), ws.rho0)
+        # the midpoint rates are in state.acc (the predictor-corrector's second force pass)
+        self.launch_correct(ws.n, s.posm, s.velr, s.acc, s.kind, self.F(dt), ws.rho0)
 
     def correct_symplectic(self, ws, dt):
         s = ws.state
-        self.launch_correct_symplectic(ws.n, s.posm, s.velr, ws.acc_p, ws.velr_p, s.kind, self.F(dt), ws.rho0)
+        self.launch_correct_symplectic(ws.n, s.posm, s.velr, s.acc, ws.velr_p, s.kind, self.F(dt), ws.rho0)
 
     def verlet(self, ws, dt, dtv, euler):
         """The Verlet step from the rates in ws.acc_p; ws.state.acc holds (u, v, w, rho) of the

@@ -3,7 +3,7 @@ chose their model: the mDBC wall pass and the SPS strain-rate pass before every 
 XSPH position shift after every step, the Shepard or MLS density re-initialisation every N steps
 (compiled when the run is set up, so that the step that first runs it carries no compilation).
 A scene without these models compiles and launches none of them; the per-particle `aux` array
-is then one dummy column."""
+is then a 1 x 1 dummy."""
 
 from __future__ import annotations
 
@@ -41,7 +41,9 @@ class ModelPasses:
 
     def workspace(self, ws):
         b = self.backend
-        ws.aux = b.zeros((ws.n, self.layout["width"]), self.F)
+        width = self.layout["width"]
+        # unused: one element, not a column per particle (4-8 bytes a particle less)
+        ws.aux = b.zeros((ws.n, width) if width else (1, 1), self.F)
         ws.reinit_every = 1
         ws.reinit_count = 0   # re-initialisations run (the pass runs every reinit_every steps)
         ws.wgeo = b.zeros((1, 4), self.F)

@@ -9,7 +9,9 @@ Data layout (what the pair loop reads, packed per particle, as GPUSPH's float4):
     posm[i] = (x, y, z, mass)     velr[i] = (u, v, w, rho)     acc[i] = (ax, ay, az, drho/dt)
 2D cases leave the third component at zero. kind[i]: 0 fluid, 1 fixed boundary particle.
 Cells: particles are sorted by cell; offset[c] .. offset[c+1] are the particles of cell c, cells
-numbered x fastest; a particle searches the 3^dim cells around the cell it was sorted into.
+numbered x fastest; a particle searches the (2 R + 1)^dim cells around the cell it was sorted into
+(R = Physics.cell_reach: 1 with cells of 2h, 2 with cells of h), one contiguous range of cells
+per (y, z) row.
 """
 
 from __future__ import annotations
@@ -56,11 +58,12 @@ P_PLANES = len(PARAM_NAMES)
 def aux_layout(phys):
     """Columns of the per-particle auxiliary array `aux` (n, width): the SPS stress tau/rho
     (xx, xy, xz, yy, yz, zz), written by the strain pass before the forces, and the XSPH
-    correction (3), written by the force pass. width >= 1 (a dummy column when unused)."""
+    correction (3), written by the force pass. width 0: no model uses it (the workspace then
+    holds a 1 x 1 dummy, which nothing reads)."""
     sps = phys.viscosity == "sps"
     tau = 0
     xsph = 6 if sps else 0
-    width = max(1, (6 if sps else 0) + (3 if phys.xsph else 0))
+    width = (6 if sps else 0) + (3 if phys.xsph else 0)
     return {"tau": tau, "xsph": xsph, "width": width}
 
 
@@ -90,6 +93,9 @@ def make_walk(phys, body, jit=_plain):
     THREE_D = phys.dim == 3
     PX = bool(phys.periodic_x)
     PY = bool(phys.periodic_y)
+    # cells searched on either side of the particle's cell: 1 with cells of 2h (+ skin), 2 with
+    # cells of h (+ skin/2): 5^dim smaller cells cover less volume outside the support
+    R = np.int32(phys.cell_reach)
 
     def walk(xi, yi, zi, c, posm, velr, kind, aux, offset, gridn, prm, ctx, acc):
         support2 = prm[P_SUPPORT2]; eps2 = prm[P_EPS2]
@@ -100,24 +106,24 @@ def make_walk(phys, body, jit=_plain):
         cz_u = np.uint32(rest // uny)
         cy = np.int32(rest - cz_u * uny); cz = np.int32(cz_u)
         nx = np.int32(unx); ny = np.int32(uny); nz = np.int32(gridn[U2])
-        x0 = np.int32(max(cx - I1, I0)); x1 = np.int32(min(cx + I1, nx - I1))
+        x0 = np.int32(max(cx - R, I0)); x1 = np.int32(min(cx + R, nx - I1))
         if PY:
-            y0 = np.int32(cy - I1); y1 = np.int32(cy + I1)
+            y0 = np.int32(cy - R); y1 = np.int32(cy + R)
         else:
-            y0 = np.int32(max(cy - I1, I0)); y1 = np.int32(min(cy + I1, ny - I1))
+            y0 = np.int32(max(cy - R, I0)); y1 = np.int32(min(cy + R, ny - I1))
         if THREE_D:
-            z0 = np.int32(max(cz - I1, I0)); z1 = np.int32(min(cz + I1, nz - I1))
+            z0 = np.int32(max(cz - R, I0)); z1 = np.int32(min(cz + R, nz - I1))
         else:
             z0 = cz; z1 = cz
-        # along a periodic x the row is one contiguous range of cells plus, at either end of the
-        # grid, the wrapped cell of the other end
-        nseg = I1; xw = I0; sxw = ZERO
+        # along a periodic x the row is one contiguous range of cells plus, near either end of
+        # the grid, the wrapped cells xwa..xwb of the other end (the grid has >= 2R + 1 cells)
+        nseg = I1; xwa = I0; xwb = I0; sxw = ZERO
         if PX and gridn[np.uint32(5)] == U0:   # a rank's slab has the images in its halo columns
             lx = prm[P_LX]
-            if cx == I0:
-                nseg = I2; xw = np.int32(nx - I1); sxw = lx
-            elif cx == nx - I1:
-                nseg = I2; xw = I0; sxw = -lx
+            if cx - R < I0:
+                nseg = I2; xwa = np.int32(nx + cx - R); xwb = np.int32(nx - I1); sxw = lx
+            elif cx + R > nx - I1:
+                nseg = I2; xwa = I0; xwb = np.int32(cx + R - nx); sxw = -lx
         if PY:
             ly = prm[P_LY]
         zz = z0
@@ -133,12 +139,17 @@ def make_walk(phys, body, jit=_plain):
                 row = np.uint32((zz * ny + yc) * nx)
                 seg = I0
                 while seg < nseg:
-                    xa = x0; xb = x1; sx = ZERO
+                    ka = np.uint32(row + np.uint32(x0)); kb = np.uint32(row + np.uint32(x1) + U1); sx = ZERO
                     if PX:
+                        # the wrapped range as uint32 arithmetic on seg (0 or 1): a select
+                        # between the two ranges is widened to 64 bits by the compiler
+                        useg = np.uint32(seg)
+                        ka = np.uint32(ka + useg * np.uint32(xwa - x0))
+                        kb = np.uint32(kb + useg * np.uint32(xwb - x1))
                         if seg == I1:
-                            xa = xw; xb = xw; sx = sxw
-                    j = np.uint32(offset[np.uint32(row + np.uint32(xa))])
-                    je = np.uint32(offset[np.uint32(row + np.uint32(xb) + U1)])
+                            sx = sxw
+                    j = np.uint32(offset[ka])
+                    je = np.uint32(offset[kb])
                     while j < je:
                         rx = xi - posm[j, U0]
                         if PX:
@@ -170,8 +181,8 @@ def make_gather(phys, body, jit=_plain):
     the minimum image across periodic faces, and returns the accumulated tuple `acc`.
 
     Periodic axes (compile-time choices): the neighbour cells wrap around and a particle in a
-    wrapped cell is shifted by the domain length (prm lx, ly). The grid needs >= 3 cells along a
-    periodic axis (checked by the Simulation), so that no cell is visited twice."""
+    wrapped cell is shifted by the domain length (prm lx, ly). The grid needs >= 2 R + 1 cells
+    along a periodic axis (checked with the case), so that no cell is visited twice."""
     U0 = np.uint32(0); U1 = np.uint32(1); U2 = np.uint32(2)
     walk = make_walk(phys, body, jit)
 

@@ -100,15 +100,21 @@ class Simulation:
         self.scene = build_scene(case)
         self.h = case.h
         self.c0 = case.c0
+        # cells of 2h (1 + skin) searched one cell on either side, or of h (1 + skin) searched two
+        reach = self.phys.cell_reach
         self.grid = Grid.cover(self.scene.lo, self.scene.hi, case.domain.dim,
-                               2.0 * self.h * (1.0 + case.sph.cell_skin))
-        self.skin = self.grid.min_cell - 2.0 * self.h
+                               2.0 * self.h * (1.0 + case.sph.cell_skin) / reach)
+        self.skin = reach * self.grid.min_cell - 2.0 * self.h
         self.prm = make_params(case, self.phys)
         # The communicator of a decomposed run (gsph.decomp); None: one rank owns everything.
         self.comm = comm if comm is not None and comm.Get_size() > 1 else None
         self.decomp = None
         if self.comm is not None and self.comm.Get_rank() != 0:
             self.log = lambda msg: None
+        if self.comm is not None and self.phys.cell_reach != 1:
+            raise ValueError(f"sph.cell_size = {case.sph.cell_size!r} with {self.comm.Get_size()} MPI ranks: "
+                             "allowed '2h' only (the halo exchange copies one cell column, which cells of "
+                             "h do not make the whole support); use '2h' or one rank")
         self.integrator = make_integrator(case.time.integrator, case)
         t0 = time.perf_counter()
         self.kernels = self.backend.kernels(self.phys)

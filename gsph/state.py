@@ -2,7 +2,7 @@
 
     posm (n, 4)  x, y, z, mass           velr (n, 4)  u, v, w, rho
     acc  (n, 4)  ax, ay, az, drho/dt     kind (n,) uint8 (0 fluid, 1 fixed boundary)
-    pid  (n,)    int64 global particle id (stable across sorts, ranks and restarts)
+    pid  (n,)    uint32 global particle id (stable across sorts, ranks and restarts)
 
 Arrays live on the host (numpy) or on a device (numba device arrays); `to_host` copies back.
 """
@@ -14,6 +14,7 @@ from dataclasses import dataclass, fields, replace
 import numpy as np
 
 ARRAYS = ("posm", "velr", "acc", "kind", "pid")
+PID_DTYPE = np.uint32  # 4 bytes a particle (a run holds fewer than 2^32 particles)
 
 
 @dataclass
@@ -39,7 +40,15 @@ class ParticleState:
         velr[:, :d] = vel
         velr[:, 3] = rho
         return cls(posm=posm, velr=velr, acc=np.zeros((n, 4), float_type),
-                   kind=np.ascontiguousarray(kind, np.uint8), pid=np.ascontiguousarray(pid, np.int64))
+                   kind=np.ascontiguousarray(kind, np.uint8), pid=_pid_array(pid))
+
+    def with_pid_dtype(self) -> "ParticleState":
+        """This state with pid as PID_DTYPE (a host array of another integer type, e.g. from an
+        older checkpoint, is converted; device arrays are left as they are)."""
+        p = self.pid
+        if isinstance(p, np.ndarray) and p.dtype != PID_DTYPE:
+            return replace(self, pid=_pid_array(p))
+        return self
 
     def host_copy(self) -> "ParticleState":
         """A numpy copy, whatever the arrays are."""
@@ -57,3 +66,11 @@ class ParticleState:
     def fluid_mask(self) -> np.ndarray:
         k = self.kind.copy_to_host() if hasattr(self.kind, "copy_to_host") else self.kind
         return k == 0
+
+
+def _pid_array(pid) -> np.ndarray:
+    p = np.asarray(pid)
+    if p.size and (p.min() < 0 or p.max() > np.iinfo(PID_DTYPE).max):
+        raise ValueError(f"particle ids {p.min()}..{p.max()}: allowed 0..{np.iinfo(PID_DTYPE).max} "
+                         f"(ids are {np.dtype(PID_DTYPE).name})")
+    return np.ascontiguousarray(p, PID_DTYPE)

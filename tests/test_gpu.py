@@ -30,3 +30,17 @@ def test_real_gpu_matches_cpu(dim, precision):
         for c in range(4):
             scale = max(np.abs(a[:, c]).max(), 1e-30)
             assert np.abs(a[:, c] - b[:, c]).max() / scale <= tol, (name, c)
+
+
+@pytest.mark.parametrize("cell_size", ["2h", "h"])
+def test_real_gpu_verlet_matches_cpu(cell_size):
+    """The one-pass Verlet scheme with cells of 2h and of h (5^3 cells searched), 3D single."""
+    case = _case(3, "single", "verlet")
+    case = case.model_copy(update={"sph": case.sph.model_copy(update={"cell_size": cell_size})})
+    cpu, gpu = _run(case, CPU()), _run(case, CUDA())
+    np.testing.assert_array_equal(cpu.pid, gpu.pid)
+    for name in ("posm", "velr"):
+        a, b = getattr(cpu, name).astype(float), getattr(gpu, name).astype(float)
+        for c in range(4):
+            scale = max(np.abs(a[:, c]).max(), 1e-30)
+            assert np.abs(a[:, c] - b[:, c]).max() / scale <= 2e-4, (name, c)

@@ -52,7 +52,7 @@ def test_model_passes_compiled_only_when_chosen():
     base = tank_case(dim=2, dp=0.04, width=0.2, depth=0.1, height=0.2, t_end=0.01)
     sim = Simulation(base, backend=CPU(), write_output=False, log=lambda m: None)
     assert sim.kernels.models.compiled == []
-    assert sim.ws.aux.shape == (sim.ws.n, 1)        # a dummy column: nothing reads it
+    assert sim.ws.aux.shape == (1, 1)        # a dummy: nothing reads it
     full = tank_case(dim=2, dp=0.04, width=0.2, depth=0.1, height=0.2, t_end=0.01,
                      physics={"precision": "double", "viscosity": "sps", "xsph": 0.5, "density_reinit": "shepard"})
     sim = Simulation(full, backend=CPU(), write_output=False, log=lambda m: None)

@@ -25,11 +25,19 @@ def _zero(a):
         a[i] = 0
 
 
-@cuda.jit
-def _count_cells(cellid, counts, slot):
-    i = cuda.grid(1)
-    if i < cellid.shape[0]:
-        slot[i] = cuda.atomic.add(counts, cellid[i], U1)
+def _make_cell_count(cell_of):
+    """cellid[i] (the exact cell index, gsph.pairs.make_cell_of) and slot[i], the particle's
+    place among its cell's particles (an atomic count), in one pass."""
+
+    @cuda.jit
+    def cell_count(n, posm, gridf, gridn, cellid, counts, slot):
+        i = cuda.grid(1)
+        if i < n:
+            iu = np.uint32(i)
+            cell_of(iu, posm, gridf, gridn, cellid)
+            slot[iu] = cuda.atomic.add(counts, cellid[iu], U1)
+
+    return cell_count
 
 
 @cuda.jit
@@ -80,33 +88,57 @@ def _add_block_sums(out, sums):
         out[g] += sums[g // SCAN_BLOCK]
 
 
-def exclusive_scan(data, out):
-    """out[k] = sum(data[:k]) for k < len(out) (len(out) may be len(data) + 1: the total)."""
+def scan_scratch(n: int) -> list:
+    """The block-sum buffers of `exclusive_scan` for up to n outputs (allocated once per run:
+    an allocation inside the step costs a cuMemAlloc, and numba's deferred frees synchronise)."""
+    out = []
+    while True:
+        nblocks = (n + SCAN_BLOCK - 1) // SCAN_BLOCK
+        out.append((cuda.device_array(nblocks, np.uint32), cuda.device_array(nblocks, np.uint32)))
+        if nblocks <= 1:
+            return out
+        n = nblocks
+
+
+def exclusive_scan(data, out, scratch=None, level=0):
+    """out[k] = sum(data[:k]) for k < len(out) (len(out) may be len(data) + 1: the total).
+    scratch: `scan_scratch(len(out))` or larger (None: allocated here)."""
     n = out.shape[0]
     nblocks = (n + SCAN_BLOCK - 1) // SCAN_BLOCK
-    sums = cuda.device_array(nblocks, np.uint32)
+    if scratch is None:
+        scratch = scan_scratch(n)
+    sums, scanned = scratch[level]
     _scan_blocks[nblocks, SCAN_BLOCK // 2](data, out, sums)
     if nblocks > 1:
-        scanned = cuda.device_array(nblocks, np.uint32)
-        exclusive_scan(sums, scanned)
+        sums = sums[:nblocks]
+        scanned = scanned[:nblocks]
+        exclusive_scan(sums, scanned, scratch, level + 1)
         _add_block_sums[(n + 255) // 256, 256](out, scanned)
 
 
 @cuda.jit
-def _scatter(cellid, slot, offset, perm):
+def _scatter_keys(cellid, slot, offset, pid, perm, key):
+    # perm[k]: the particle that goes to place k (cell order, arbitrary within a cell: the
+    # atomics' order); key[k] = its id, which _order_cells sorts each cell by
     i = cuda.grid(1)
     if i < cellid.shape[0]:
-        perm[offset[cellid[i]] + slot[i]] = np.uint32(i)
+        k = offset[cellid[i]] + slot[i]
+        perm[k] = np.uint32(i)
+        key[k] = pid[i]
 
 
 @cuda.jit
-def _order_cells(offset, key, perm):
+def _order_cells(offset, key, perm, cell_out):
     # Insertion sort of each cell's particles by id, on the contiguous copy key[k] = pid[perm[k]]
     # (no indirect loads): cells hold tens of particles, nearly sorted from the last step.
+    # cell_out[k] = c: the sorted particles' cell ids (no gather of cellid needed).
     c = cuda.grid(1)
     if c < offset.shape[0] - 1:
         start = offset[c]
         end = offset[c + 1]
+        cu = np.uint32(c)
+        if start < end:
+            cell_out[start] = cu
         k = start + U1
         while k < end:
             p = perm[k]
@@ -118,23 +150,23 @@ def _order_cells(offset, key, perm):
                 m -= U1
             key[m] = kk
             perm[m] = p
+            cell_out[k] = cu
             k += U1
 
 
 @cuda.jit
-def _gather_rows(src, perm, dst):
+def _gather_state(perm, posm, velr, acc, kind, dposm, dvelr, dacc, dkind):
+    # the sorted copy of the per-particle rows (pid is sorted already: the key of _order_cells)
     k = cuda.grid(1)
     if k < perm.shape[0]:
-        p = perm[k]
-        for c in range(src.shape[1]):
-            dst[k, c] = src[p, c]
-
-
-@cuda.jit
-def _gather(src, perm, dst):
-    k = cuda.grid(1)
-    if k < perm.shape[0]:
-        dst[k] = src[perm[k]]
+        ku = np.uint32(k)
+        p = perm[ku]
+        for c in range(4):
+            cu = np.uint32(c)
+            dposm[ku, cu] = posm[p, cu]
+            dvelr[ku, cu] = velr[p, cu]
+            dacc[ku, cu] = acc[p, cu]
+        dkind[ku] = kind[p]
 
 
 STATS_THREADS = 256
@@ -199,42 +231,54 @@ def _make_stats_kernel(stats, F):
     return stats_kernel
 
 
+class _ScanScratch:
+    def __init__(self, levels):
+        self.levels = levels
+
+
 def _grid(n, tpb=256):
     return (max(n, 1) + tpb - 1) // tpb, tpb
 
 
 class CUDAKernels(KernelsBase):
-    particle_work = PARTICLE_WORK + ("slot", "perm", "cellid_spare")
+    # slot: the sort's atomic counts, then the sorted cell ids (swapped with cellid); also the
+    # lost-particle codes (lost_code is slot: the two are never live at once)
+    particle_work = PARTICLE_WORK + ("slot", "perm")
 
     def __init__(self, backend, phys):
         super().__init__(backend, phys)
         self._stats_kernel = _make_stats_kernel(self.stats_fn, self.F)
+        self._cell_count = _make_cell_count(self.cell_fn)
 
     def _init_workspace(self, ws):
         ws.counts = cuda.device_array(ws.grid.ncells, np.uint32)
         ws.slot = cuda.device_array(ws.n, np.uint32)
         ws.perm = cuda.device_array(ws.n, np.uint32)
-        ws.cellid_spare = cuda.device_array(ws.n, np.uint32)
+        # not an array attribute: the MPI decomposition re-views per-cell arrays by their length
+        ws.scan = _ScanScratch(scan_scratch(ws.grid.ncells + 1))
         ws.res = cuda.device_array(5, np.float64)
         ws.res_host = cuda.pinned_array(5, np.float64)
         ws.no_mask = cuda.device_array(1, np.uint8)
 
+    def lost_code(self, ws):
+        return ws.slot
+
     def sort(self, ws):
+        """Counting sort by cell, each cell ordered by particle id; 6 launches besides the scan:
+        cells + counts, scatter (+ the ids as keys), the per-cell order (+ the sorted cell ids),
+        and one gather of posm, velr, acc, kind into the spare, which becomes the state."""
         s = ws.state
         n = ws.n
-        self.launch_cells(n, s.posm, ws.gridf, ws.gridn, ws.cellid)
-        _zero[_grid(ws.grid.ncells)](ws.counts)
-        _count_cells[_grid(n)](ws.cellid, ws.counts, ws.slot)
-        exclusive_scan(ws.counts, ws.offset)
-        _scatter[_grid(n)](ws.cellid, ws.slot, ws.offset, ws.perm)
+        ncells = ws.grid.ncells
+        _zero[_grid(ncells)](ws.counts)
+        self._cell_count[_grid(n)](np.uint32(n), s.posm, ws.gridf, ws.gridn, ws.cellid, ws.counts, ws.slot)
+        exclusive_scan(ws.counts, ws.offset, ws.scan.levels)
         d = ws.spare
-        _gather[_grid(n)](s.pid, ws.perm, d.pid)
-        _order_cells[_grid(ws.grid.ncells)](ws.offset, d.pid, ws.perm)
-        for name in ("posm", "velr", "acc"):
-            _gather_rows[_grid(n)](getattr(s, name), ws.perm, getattr(d, name))
-        _gather[_grid(n)](s.kind, ws.perm, d.kind)
-        _gather[_grid(n)](ws.cellid, ws.perm, ws.cellid_spare)
-        ws.cellid, ws.cellid_spare = ws.cellid_spare, ws.cellid
+        _scatter_keys[_grid(n)](ws.cellid, ws.slot, ws.offset, s.pid, ws.perm, d.pid)
+        # slot is free now: it receives the sorted cell ids and becomes cellid
+        _order_cells[_grid(ncells)](ws.offset, d.pid, ws.perm, ws.slot)
+        _gather_state[_grid(n)](ws.perm, s.posm, s.velr, s.acc, s.kind, d.posm, d.velr, d.acc, d.kind)
+        ws.cellid, ws.slot = ws.slot, ws.cellid
         ws.swap()
 
     def stats(self, ws, posm=None, velr=None, acc=None, mask=None) -> Stats:

@@ -13,6 +13,10 @@ from dataclasses import dataclass
 import numpy as np
 
 
+# sph.cell_size -> the cells the neighbour loop searches on either side of a particle's cell
+CELL_REACH = {"2h": 1, "h": 2}
+
+
 @dataclass(frozen=True)
 class Physics:
     dim: int = 2
@@ -29,6 +33,7 @@ class Physics:
     periodic_x: bool = False
     periodic_y: bool = False
     planes: int = 0                    # analytic planes ([[geometry]] fill = "analytic"): a loop of this length
+    cell_reach: int = 1                # cells searched on either side: 1 (cells of 2h) or 2 (cells of h)
 
     @property
     def float_type(self):
@@ -49,7 +54,8 @@ class Physics:
                 f"boundary {self.boundary} ({self.wall_slip.replace('_', '-')}), Tait gamma {self.gamma:g}, "
                 f"density re-init {self.density_reinit}, xsph {'on' if self.xsph else 'off'}, "
                 f"periodic {periodic or 'none'}"
-                + (f", analytic planes {self.planes}" if self.planes else ""))
+                + (f", analytic planes {self.planes}" if self.planes else "")
+                + (", cells of h (5^dim searched)" if self.cell_reach == 2 else ""))
 
     @classmethod
     def from_case(cls, case) -> "Physics":
@@ -60,4 +66,5 @@ class Physics:
                    boundary=p.boundary, gamma=float(p.gamma), wall_slip=p.wall_slip,
                    density_reinit=p.density_reinit, xsph=p.xsph > 0,
                    periodic_x="x" in periodic, periodic_y="y" in periodic,
-                   planes=sum(g.fill == "analytic" for g in case.geometry))
+                   planes=sum(g.fill == "analytic" for g in case.geometry),
+                   cell_reach=CELL_REACH[case.sph.cell_size])

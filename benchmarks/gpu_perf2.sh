@@ -1,0 +1,43 @@
+#!/bin/bash
+# Issue 7, second performance round: the baseline tree (BASE, a copy of main) and this tree in
+# one call on one card. Run from this tree's root with PYTHONPATH holding the wheels' site
+# (the device tool's command line installs them into /tmp/site):
+#   PART=1 BASE=../.gpu_perf2_base bash benchmarks/gpu_perf2.sh
+# Logs and JSON go to $OUT (one tarball).
+set -u
+OUT=${OUT:-/tmp/out}
+BASE=${BASE:-../.gpu_perf2_base}
+PART=${PART:-1}
+T_END=${T_END:-0.4}
+SITE=${SITE:-/tmp/site}
+export PYTHONUNBUFFERED=1
+mkdir -p "$OUT/r"
+HERE=$PWD
+cp benchmarks/time_to_solution.py "$BASE/benchmarks/tts_phases.py"
+
+tts() {  # tts NAME TREE ARGS...: the time-to-solution run of a tree
+    local name=$1 tree=$2; shift 2
+    local script=benchmarks/time_to_solution.py
+    [ "$tree" = "$BASE" ] && script=benchmarks/tts_phases.py
+    echo "=== $name: $tree $script $*"
+    (cd "$tree" && PYTHONPATH=$SITE:$PWD timeout 400 python "$script" --dp 0.004 --backend cuda --phases \
+        --json "$OUT/r/$name.json" "$@") 2>&1 | tee "$OUT/r/$name.log"
+}
+
+date -u; nvidia-smi -L
+git -C "$HERE" log --oneline -1 2>/dev/null
+case $PART in
+1)
+    tts base_v "$BASE" --integrator verlet --t-end "$T_END"
+    tts new_v "$HERE" --integrator verlet --t-end "$T_END"
+    tts new_v_h "$HERE" --integrator verlet --t-end "$T_END" --set 'sph.cell_size="h"'
+    tts base_pc_mem "$BASE" --integrator predictor_corrector --t-end 0.001
+    tts new_pc_mem "$HERE" --integrator predictor_corrector --t-end 0.001
+    (cd "$HERE" && GSPH_TEST_GPU=1 PYTHONPATH=$SITE:$PWD timeout 150 python -m pytest -q -x tests/test_gpu.py) 2>&1 | tee "$OUT/r/test_gpu.log"
+    ;;
+2)
+    eval "${PART2:-true}"
+    ;;
+esac
+date -u
+tar -C "$OUT" -czf "$OUT/results.tgz" r && rm -rf "$OUT/r"
