@@ -31,6 +31,7 @@ case $PART in
     tts base_v "$BASE" --integrator verlet --t-end "$T_END"
     tts new_v "$HERE" --integrator verlet --t-end "$T_END"
     tts new_v_h "$HERE" --integrator verlet --t-end "$T_END" --set 'sph.cell_size="h"'
+    tts new_v_h_s25 "$HERE" --integrator verlet --t-end "$T_END" --set 'sph.cell_size="h"' --set sph.cell_skin=0.25
     tts base_pc_mem "$BASE" --integrator predictor_corrector --t-end 0.001
     tts new_pc_mem "$HERE" --integrator predictor_corrector --t-end 0.001
     (cd "$HERE" && GSPH_TEST_GPU=1 PYTHONPATH=$SITE:$PWD timeout 150 python -m pytest -q -x tests/test_gpu.py) 2>&1 | tee "$OUT/r/test_gpu.log"

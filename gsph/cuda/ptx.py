@@ -39,13 +39,17 @@ def force_kernel_ptx(phys, cc=(9, 0)) -> str:
 
     _compile_only_device(cc)
     fast = phys.precision == "single"
-    jit = lambda fn: cuda.jit(device=True, fastmath=fast)(fn)  # noqa: E731
+
+    def jit(fn):
+        return cuda.jit(device=True, fastmath=fast)(fn)
+
+    jit.target = "cuda"   # as gsph.kernels_base on a GPU: the vector loads of gsph.loads
     fn = make_force_particle(phys, jit)
     F = phys.float_type
     Fs = types.float32 if F is np.float32 else types.float64
     f2 = Fs[:, ::1]
     sig = (types.uint32, types.Tuple((f2, f2, types.uint8[::1], types.uint32[::1], types.uint32[::1],
-                                      types.uint32[::1], Fs[::1], f2, types.int64[::1], f2, f2)))
+                                      types.uint32[::1], Fs[::1], f2, types.uint32[::1], f2, f2)))
     ptx, _ = cuda.compile_ptx(per_particle_kernel(fn), sig, cc=cc, fastmath=fast)
     return ptx
 
