@@ -25,7 +25,7 @@ tts() {  # tts NAME TREE ARGS...: the time-to-solution run of a tree
 }
 
 date -u; nvidia-smi -L
-git -C "$HERE" log --oneline -1 2>/dev/null
+cat COMMIT 2>/dev/null
 case $PART in
 1)
     tts base_v "$BASE" --integrator verlet --t-end "$T_END"
@@ -37,7 +37,16 @@ case $PART in
     (cd "$HERE" && GSPH_TEST_GPU=1 PYTHONPATH=$SITE:$PWD timeout 150 python -m pytest -q -x tests/test_gpu.py) 2>&1 | tee "$OUT/r/test_gpu.log"
     ;;
 2)
-    eval "${PART2:-true}"
+    # the whole first second: the baseline, the chosen settings (SET2: --set arguments), the same
+    # at GPUSPH's dt factor 0.3; numba against CUDA C; the throughput sweep with Verlet
+    tts base_v_1s "$BASE" --integrator verlet --t-end 1.0
+    eval "tts new_v_1s \"\$HERE\" --integrator verlet --t-end 1.0 ${SET2:-}"
+    [ -n "${CFL3:-}" ] && eval "tts new_v_1s_cfl03 \"\$HERE\" --integrator verlet --t-end 1.0 ${SET2:-} --set time.cfl=0.3"
+    (cd "$HERE" && PYTHONPATH=$SITE:$PWD timeout 150 python benchmarks/bench_force_reference.py --dp 0.004 --warm-steps 100 \
+        --json "$OUT/r/reference.json") 2>&1 | grep -v -i warn | tail -30 | tee "$OUT/r/reference.log"
+    [ -n "${SWEEP:-}" ] && (cd "$HERE" && PYTHONPATH=$SITE:$PWD timeout 240 python -m gsph bench --backend cuda --scenes dambreak3d \
+        --n $SWEEP --steps 30 --warmup 10 --no-cpu --no-phases --integrator verlet ${SWEEPSET:-} --json "$OUT/r/sweep.json") 2>&1 \
+        | grep -v -i warn | tail -20 | tee "$OUT/r/sweep.log"
     ;;
 esac
 date -u
