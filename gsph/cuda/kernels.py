@@ -190,10 +190,17 @@ def _make_stats_kernel(stats, F):
     LOST = np.uint8(PROBLEM_LOST)
 
     @cuda.jit
-    def stats_kernel(posm, velr, acc, kind, gridf, prm, mask, use_mask, res):
+    def stats_kernel(posm, velr, acc, kind, gridf, prm, mask, use_mask, res, res_next):
         # res (float64): max |a|^2, max |v|^2, min problem key (problem << 32 | index; exact in
         # float64 below 2^53), max |rho/rho0 - 1|, the number of lost particles: one copy
-        # brings the whole answer back
+        # brings the whole answer back. res_next, the buffer of the next reduction, is reset
+        # here (nothing else touches it now): no reset launch before each reduction.
+        if cuda.grid(1) == 0:
+            res_next[0] = 0.0
+            res_next[1] = 0.0
+            res_next[2] = NO_PROBLEM
+            res_next[3] = 0.0
+            res_next[4] = 0.0
         sa = cuda.shared.array(STATS_THREADS, F)
         sv = cuda.shared.array(STATS_THREADS, F)
         sd = cuda.shared.array(STATS_THREADS, F)
@@ -256,7 +263,11 @@ class CUDAKernels(KernelsBase):
         ws.perm = cuda.device_array(ws.n, np.uint32)
         # not an array attribute: the MPI decomposition re-views per-cell arrays by their length
         ws.scan = _ScanScratch(scan_scratch(ws.grid.ncells + 1))
-        ws.res = cuda.device_array(5, np.float64)
+        # two result buffers, used in turn (each reduction resets the other)
+        res = cuda.device_array((2, 5), np.float64)
+        _reset_stats[1, 1](res[0])
+        ws.res_rows = (res[0], res[1])
+        ws.res_turn = 0
         ws.res_host = cuda.pinned_array(5, np.float64)
         ws.no_mask = cuda.device_array(1, np.uint8)
 
@@ -283,12 +294,13 @@ class CUDAKernels(KernelsBase):
 
     def stats(self, ws, posm=None, velr=None, acc=None, mask=None) -> Stats:
         s = ws.state
-        _reset_stats[1, 1](ws.res)
+        res, res_next = ws.res_rows[ws.res_turn], ws.res_rows[1 - ws.res_turn]
+        ws.res_turn = 1 - ws.res_turn
         self._stats_kernel[_grid(ws.n, STATS_THREADS)](
             s.posm if posm is None else posm, s.velr if velr is None else velr,
             s.acc if acc is None else acc, s.kind, ws.gridf, ws.prm,
-            ws.no_mask if mask is None else mask, np.int32(mask is not None), ws.res)
-        ws.res.copy_to_host(ws.res_host)
+            ws.no_mask if mask is None else mask, np.int32(mask is not None), res, res_next)
+        res.copy_to_host(ws.res_host)
         r = ws.res_host
         key, lost = int(r[2]), int(r[4])
         if key != 1 << 40:
