@@ -20,8 +20,10 @@ tts() {  # tts NAME TREE ARGS...: the time-to-solution run of a tree
     local script=benchmarks/time_to_solution.py
     [ "$tree" = "$BASE" ] && script=benchmarks/tts_phases.py
     echo "=== $name: $tree $script $*"
-    (cd "$tree" && PYTHONPATH=$SITE:$PWD timeout 400 python "$script" --dp 0.004 --backend cuda --phases \
-        --json "$OUT/r/$name.json" "$@") 2>&1 | tee "$OUT/r/$name.log"
+    local ph=--phases
+    [ "${PHASES:-1}" = 0 ] && ph=
+    (cd "$tree" && PYTHONPATH=$SITE:$PWD timeout ${TTS_TIMEOUT:-400} python "$script" --dp 0.004 --backend cuda $ph \
+        --json "$OUT/r/$name.json" "$@") 2>&1 | tee -a "$OUT/r/all.log"
 }
 
 date -u; nvidia-smi -L
@@ -35,6 +37,16 @@ case $PART in
     tts base_pc_mem "$BASE" --integrator predictor_corrector --t-end 0.001
     tts new_pc_mem "$HERE" --integrator predictor_corrector --t-end 0.001
     (cd "$HERE" && GSPH_TEST_GPU=1 PYTHONPATH=$SITE:$PWD timeout 150 python -m pytest -q -x tests/test_gpu.py) 2>&1 | tee "$OUT/r/test_gpu.log"
+    ;;
+3)
+    # the final call: the baseline's first 0.4 s, this tree's whole second at cfl 0.25 and 0.3
+    # (SET3: the chosen --set arguments), the real-GPU tests; files straight under $OUT/r
+    SET3=${SET3:-"--set 'sph.cell_size=\"h\"' --set sph.cell_skin=0.25"}
+    TTS_TIMEOUT=70 tts base_v04 "$BASE" --integrator verlet --t-end 0.4
+    eval "PHASES=0 TTS_TIMEOUT=110 tts new_v_1s \"\$HERE\" --integrator verlet --t-end 1.0 ${SET3:-}"
+    eval "PHASES=0 TTS_TIMEOUT=100 tts new_v_1s_cfl03 \"\$HERE\" --integrator verlet --t-end 1.0 ${SET3:-} --set time.cfl=0.3"
+    (cd "$HERE" && GSPH_TEST_GPU=1 PYTHONPATH=$SITE:$PWD timeout 80 python -m pytest -q -x tests/test_gpu.py) 2>&1 | tail -3 | tee -a "$OUT/r/all.log"
+    date -u; exit 0
     ;;
 2)
     # the whole first second: the baseline, the chosen settings (SET2: --set arguments), the same

@@ -40,14 +40,18 @@ def run(args) -> dict:
     mem = {"device_bytes_per_particle": None if free0 is None else (free0 - free1) / sim.ws.n,
            "workspace_bytes_per_particle": workspace_bytes(sim.ws) / sim.ws.n}
     sim.integrator.start(sim)
-    times, fronts = [], []
+    times, fronts, walls = [], [], []   # walls: wall seconds since the set-up began, at each sample
     sample_wall = [0.0]
 
+    to_host = backend.to_host
+
     def sample():
+        # only what the front needs (posm, kind: 17 of the 53 bytes a particle of the state)
         t0 = time.perf_counter()
-        s = sim.host_state()
+        posm, kind = to_host(sim.ws.state.posm), to_host(sim.ws.state.kind)
         times.append(sim.t)
-        fronts.append(front_of(s.posm[s.kind == 0, 0], 2.0 * case.sph.dp))
+        walls.append(time.perf_counter() - wall0)
+        fronts.append(front_of(posm[kind == 0, 0], 2.0 * case.sph.dp))
         sample_wall[0] += time.perf_counter() - t0
 
     sample()
@@ -84,7 +88,7 @@ def run(args) -> dict:
            "sorts": sim.stats.sorts, "dt_limits": dict(sim.stats.limits), "sample_wall_s": sample_wall[0],
            "phase_s": phases, "cfl": case.time.cfl, **mem,
            "euler_every": getattr(sim.integrator, "config", {}).get("euler_every"),
-           "time": times, "front": fronts}
+           "time": times, "front": fronts, "wall_at": walls}
     print(f"dambreak3d dp={args.dp} ({n} particles) {args.integrator} {args.precision} on {backend.describe()}: "
           f"t = {sim.t:.4f} s in {sim.step} steps, wall {wall:.1f} s ({first:.1f} s set-up and first step): "
           f"{out['wall_per_sim_s']:.1f} s per simulated s ({out['steps_wall_per_sim_s']:.1f} without set-up), "

@@ -124,10 +124,6 @@ class KernelsBase:
         def jit(fn):
             return backend.jit(fn, fastmath=fastmath)
 
-        # what the physics factories may specialise on (gsph.loads: vector loads on a GPU)
-        from .backend import simulator_active
-
-        jit.target = "cuda" if backend.name == "cuda" and not simulator_active() else "cpu"
         return jit
 
     # the passes ---------------------------------------------------------------------------

@@ -20,7 +20,6 @@ import math
 
 import numpy as np
 
-from .loads import make_load4
 from .physics.boundaries import make_wall_force
 from .physics.diffusion import make_diffusion
 from .physics.eos import make_tait
@@ -97,7 +96,6 @@ def make_walk(phys, body, jit=_plain):
     # cells searched on either side of the particle's cell: 1 with cells of 2h (+ skin), 2 with
     # cells of h (+ skin/2): 5^dim smaller cells cover less volume outside the support
     R = np.int32(phys.cell_reach)
-    load4 = make_load4(phys, jit)
 
     def walk(xi, yi, zi, c, posm, velr, kind, aux, offset, gridn, prm, ctx, acc):
         support2 = prm[P_SUPPORT2]; eps2 = prm[P_EPS2]
@@ -153,15 +151,14 @@ def make_walk(phys, body, jit=_plain):
                     j = np.uint32(offset[ka])
                     je = np.uint32(offset[kb])
                     while j < je:
-                        xj, yj, zj, mj = load4(posm, j)   # one 16-byte load on a GPU
-                        rx = xi - xj
+                        rx = xi - posm[j, U0]
                         if PX:
                             rx += sx
-                        ry = yi - yj
+                        ry = yi - posm[j, U1]
                         if PY:
                             ry += sy
                         if THREE_D:
-                            rz = zi - zj
+                            rz = zi - posm[j, U2]
                         else:
                             rz = ZERO
                         r2 = rx * rx + ry * ry + rz * rz
@@ -230,7 +227,6 @@ def make_force_particle(phys, jit=_plain):
     laminar = make_laminar(F, jit)
     diffuse = make_diffusion(phys.diffusion, F, jit)
     wall_force = make_wall_force(phys.boundary, F, jit) if REPULSIVE else None
-    load4 = make_load4(phys, jit)
 
     def make_body(fluid_i):
         # fluid_i is a compile-time constant: the loop of a wall particle (dynamic boundaries: its
@@ -263,9 +259,8 @@ def make_force_particle(phys, jit=_plain):
             r = math.sqrt(r2)
             q = r * inv_h
             fgrad = gnorm * dw(q) / r
-            mj = posm[j, U3]
-            uj, vj, wj, rhoj = load4(velr, j)   # one 16-byte load on a GPU
-            du = ui - uj; dv = vi - vj; dwz = wi - wj
+            mj = posm[j, U3]; rhoj = velr[j, U3]
+            du = ui - velr[j, U0]; dv = vi - velr[j, U1]; dwz = wi - velr[j, U2]
             vr = du * rx + dv * ry + dwz * rz
             drho += mj * vr * fgrad
             if fluid_i:

@@ -111,7 +111,12 @@ def test_cuda_scan_over_levels():
     out = cuda.device_array(n + 1, np.uint32)
     scratch = scan_scratch(2 * n)   # larger than needed, as a run's scratch for its global grid
     exclusive_scan(cuda.to_device(data), out, scratch)
-    np.testing.assert_array_equal(out.copy_to_host(), np.concatenate([[0], np.cumsum(data)]).astype(np.uint32))
+    expected = np.concatenate([[0], np.cumsum(data)]).astype(np.uint32)
+    np.testing.assert_array_equal(out.copy_to_host(), expected)
+    # in place, as the sort scans its counts (the last entry 0 becomes the total)
+    inplace = cuda.to_device(np.concatenate([data, [0]]).astype(np.uint32))
+    exclusive_scan(inplace, inplace, scratch)
+    np.testing.assert_array_equal(inplace.copy_to_host(), expected)
 
 
 @pytest.mark.parametrize("integrator,expected", [("verlet", 134), ("predictor_corrector", 150)])

@@ -102,6 +102,7 @@ def scan_scratch(n: int) -> list:
 
 def exclusive_scan(data, out, scratch=None, level=0):
     """out[k] = sum(data[:k]) for k < len(out) (len(out) may be len(data) + 1: the total).
+    In place (data is out) as well: each block reads its elements before it writes them.
     scratch: `scan_scratch(len(out))` or larger (None: allocated here)."""
     n = out.shape[0]
     nblocks = (n + SCAN_BLOCK - 1) // SCAN_BLOCK
@@ -258,7 +259,6 @@ class CUDAKernels(KernelsBase):
         self._cell_count = _make_cell_count(self.cell_fn)
 
     def _init_workspace(self, ws):
-        ws.counts = cuda.device_array(ws.grid.ncells, np.uint32)
         ws.slot = cuda.device_array(ws.n, np.uint32)
         ws.perm = cuda.device_array(ws.n, np.uint32)
         # not an array attribute: the MPI decomposition re-views per-cell arrays by their length
@@ -281,9 +281,11 @@ class CUDAKernels(KernelsBase):
         s = ws.state
         n = ws.n
         ncells = ws.grid.ncells
-        _zero[_grid(ncells)](ws.counts)
-        self._cell_count[_grid(n)](np.uint32(n), s.posm, ws.gridf, ws.gridn, ws.cellid, ws.counts, ws.slot)
-        exclusive_scan(ws.counts, ws.offset, ws.scan.levels)
+        # the counts go into offset (ncells + 1 entries, the last stays 0), scanned in place:
+        # no per-cell counts array (4 bytes a cell: 3-5 bytes a particle with cells of h)
+        _zero[_grid(ncells + 1)](ws.offset)
+        self._cell_count[_grid(n)](np.uint32(n), s.posm, ws.gridf, ws.gridn, ws.cellid, ws.offset, ws.slot)
+        exclusive_scan(ws.offset, ws.offset, ws.scan.levels)
         d = ws.spare
         _scatter_keys[_grid(n)](ws.cellid, ws.slot, ws.offset, s.pid, ws.perm, d.pid)
         # slot is free now: it receives the sorted cell ids and becomes cellid

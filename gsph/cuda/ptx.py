@@ -39,11 +39,7 @@ def force_kernel_ptx(phys, cc=(9, 0)) -> str:
 
     _compile_only_device(cc)
     fast = phys.precision == "single"
-
-    def jit(fn):
-        return cuda.jit(device=True, fastmath=fast)(fn)
-
-    jit.target = "cuda"   # as gsph.kernels_base on a GPU: the vector loads of gsph.loads
+    jit = lambda fn: cuda.jit(device=True, fastmath=fast)(fn)  # noqa: E731
     fn = make_force_particle(phys, jit)
     F = phys.float_type
     Fs = types.float32 if F is np.float32 else types.float64
