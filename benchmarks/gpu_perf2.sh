@@ -42,10 +42,10 @@ case $PART in
     # the final call: the baseline's first 0.4 s, this tree's whole second at cfl 0.25 and 0.3
     # (SET3: the chosen --set arguments), the real-GPU tests; files straight under $OUT/r
     SET3=${SET3:-"--set 'sph.cell_size=\"h\"' --set sph.cell_skin=0.25"}
-    TTS_TIMEOUT=70 tts base_v04 "$BASE" --integrator verlet --t-end 0.4
-    eval "PHASES=0 TTS_TIMEOUT=110 tts new_v_1s \"\$HERE\" --integrator verlet --t-end 1.0 ${SET3:-}"
-    eval "PHASES=0 TTS_TIMEOUT=100 tts new_v_1s_cfl03 \"\$HERE\" --integrator verlet --t-end 1.0 ${SET3:-} --set time.cfl=0.3"
-    (cd "$HERE" && GSPH_TEST_GPU=1 PYTHONPATH=$SITE:$PWD timeout 80 python -m pytest -q -x tests/test_gpu.py) 2>&1 | tail -3 | tee -a "$OUT/r/all.log"
+    [ -z "${SKIP_BASE:-}" ] && TTS_TIMEOUT=70 tts base_v04 "$BASE" --integrator verlet --t-end 0.4
+    eval "PHASES=0 TTS_TIMEOUT=\${T1:-110} tts new_v_1s \"\$HERE\" --integrator verlet --t-end 1.0 ${SET3:-}"
+    eval "PHASES=0 TTS_TIMEOUT=\${T2:-100} tts new_v_1s_cfl03 \"\$HERE\" --integrator verlet --t-end 1.0 ${SET3:-} --set time.cfl=0.3"
+    [ -z "${SKIP_TESTS:-}" ] && (cd "$HERE" && GSPH_TEST_GPU=1 PYTHONPATH=$SITE:$PWD timeout 80 python -m pytest -q -x tests/test_gpu.py) 2>&1 | tail -3 | tee -a "$OUT/r/all.log"
     date -u; exit 0
     ;;
 2)

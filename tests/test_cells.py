@@ -47,8 +47,9 @@ def test_cells_of_h_find_every_neighbour_with_fewer_candidates(backend):
 
 def test_cells_of_h_periodic_rates():
     """A periodic 2D lattice (8 cells of h along each axis): the wrapped ranges of two cells at
-    either end find every neighbour across the faces, so the lattice at rest has no rates, and
-    a stream across both faces moves as with cells of 2h."""
+    either end find every neighbour across the faces (a brute-force count with the minimum
+    image), so the lattice at rest has no rates, and a stream across both faces moves as with
+    cells of 2h."""
     states = {}
     for size in ("2h", "h"):
         case = periodic_box()
@@ -56,8 +57,14 @@ def test_cells_of_h_periodic_rates():
         sim = _sim(case, CPU())
         assert sim.grid.ncell[0] >= (5 if size == "h" else 3)
         sim.integrator.start(sim)
+        sim.sort()
         acc = sim.ws.state.acc
         assert np.abs(acc[:, :2]).max() < 1e-9 and np.abs(acc[:, 3]).max() < 1e-9
+        host = sim.ws.state.host_copy()
+        L = case.domain.hi[0] - case.domain.lo[0]
+        brute = _brute(host.posm, float(sim.prm[P_SUPPORT2]), float(sim.prm[P_EPS2]), period=(L, L))
+        counted = bench.neighbour_stats(sim)   # (after a sort: it reads the cell lists)
+        assert counted["neighbours_max"] == brute.max() and counted["neighbours_mean"] == pytest.approx(brute.mean())
         sim.ws.state.velr[:, 0] = 0.5
         sim.ws.state.velr[:, 1] = 0.15
         sim.ws.state.velr[::7, 1] += 0.01   # a disturbance, so that the rates are not zero
