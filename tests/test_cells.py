@@ -67,7 +67,9 @@ def test_cells_of_h_periodic_rates():
         assert counted["neighbours_max"] == brute.max() and counted["neighbours_mean"] == pytest.approx(brute.mean())
         sim.ws.state.velr[:, 0] = 0.5
         sim.ws.state.velr[:, 1] = 0.15
-        sim.ws.state.velr[::7, 1] += 0.01   # a disturbance, so that the rates are not zero
+        # a disturbance (by particle id: the two runs' rows are in different cell orders), so
+        # that the rates are not zero
+        sim.ws.state.velr[sim.ws.state.pid % 7 == 0, 1] += 0.01
         for _ in range(20):
             sim.advance()
         states[size] = sim.host_state().sorted_by_id()
