@@ -204,6 +204,10 @@ def _bench(args) -> int:
             raise ValueError(f"bench --warmup {args.warmup}: must be >= 0")
         if args.dp is not None and any(not d > 0 for d in args.dp):
             raise ValueError(f"bench --dp {args.dp}: every spacing must be > 0")
+        from .bench import make_case
+
+        for s in args.scenes:   # the --set overrides checked before anything compiles
+            make_case(s, 0.02, integrator=args.integrator, overrides=args.set)
         be = backends.select(args.backend, args.device)
     except Exception as exc:
         print(f"gsph: error: {exc}", file=sys.stderr)

@@ -48,6 +48,14 @@ def test_bench_cpu_tiny(tmp_path):
     assert "gsph bench on cpu" in bench.table(result)
 
 
+def test_bench_cpu_verlet_cells_of_h():
+    result = bench.run_bench(CPU(), scenes=("dambreak3d",), dps=[TINY_DP], steps=1, warmup=1, cpu=False,
+                             integrator="verlet", overrides=['sph.cell_size="h"'], log=lambda m: None)
+    row = result["rows"][0]
+    assert result["integrator"] == row["integrator"] == "verlet" and row["force_passes"] == 1
+    assert "verlet" in row["phase_ms"] and row["neighbours_mean"] > 0
+
+
 def test_bench_cuda_simulator_tiny():
     result = bench.run_bench(CUDA(), scenes=("stillwater3d",), dps=[TINY_DP], steps=1, warmup=0, cpu=False,
                              log=lambda m: None)
@@ -94,6 +102,7 @@ def test_parse_count():
     (["bench", "--scenes", "ocean"], ["--scenes", "'ocean'", "dambreak3d"]),
     (["bench", "--steps", "0"], ["--steps", "0", "at least 1"]),
     (["bench", "--dp", "-0.1"], ["--dp", "> 0"]),
+    (["bench", "--set", 'sph.cell_size="4h"'], ["sph.cell_size", "4h", "'2h'", "'h'"]),
 ])
 def test_bench_cli_bad_arguments(argv, words, capsys):
     assert main(argv) == 2
