@@ -23,7 +23,10 @@ for p in (Physics(dim=3, precision="single", diffusion="molteni"),
                   xsph=True, density_reinit="shepard", periodic_x=True),
           Physics(dim=3, precision="single", boundary="lennard_jones", viscosity="laminar", wall_slip="no_slip"),
           Physics(dim=3, precision="single", boundary="monaghan_kajtar", wall_slip="free_slip", diffusion="molteni"),
-          Physics(dim=3, precision="single", viscosity="sps", wall_slip="free_slip")):
+          Physics(dim=3, precision="single", viscosity="sps", wall_slip="free_slip"),
+          # cells of h (5^3 searched), also across periodic faces (the wrapped ranges of two cells)
+          Physics(dim=3, precision="single", diffusion="molteni", cell_reach=2),
+          Physics(dim=2, precision="single", periodic_x=True, periodic_y=True, cell_reach=2)):
     ptx = force_kernel_ptx(p)
     rows.append(dict(physics=p.describe(), f64=count_f64(ptx), selp=count_wraparound(ptx), registers=registers(ptx)))
 from gsph.cuda.ptx import verlet_kernel_ptx
