@@ -53,6 +53,10 @@ def parser() -> argparse.ArgumentParser:
     b.add_argument("--dp", type=float, nargs="+", default=None, help="particle spacings instead of --n")
     b.add_argument("--steps", type=int, default=50, help="timed steps per row (after the warm-up)")
     b.add_argument("--warmup", type=int, default=10, help="steps before timing (compilation, first sort)")
+    b.add_argument("--integrator", choices=("predictor_corrector", "symplectic", "verlet"),
+                   default="predictor_corrector", help="time integrator of the timed steps")
+    b.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="a case override for every scene, e.g. --set sph.cell_size='\"h\"'")
     b.add_argument("--no-phases", action="store_true", help="skip the instrumented run of the per-phase times")
     b.add_argument("--no-cpu", action="store_true", help="skip the CPU row (njit, 2D dam break)")
     b.add_argument("--cpu-dp", type=float, default=40.0, metavar="A_OVER_DP",
@@ -200,13 +204,17 @@ def _bench(args) -> int:
             raise ValueError(f"bench --warmup {args.warmup}: must be >= 0")
         if args.dp is not None and any(not d > 0 for d in args.dp):
             raise ValueError(f"bench --dp {args.dp}: every spacing must be > 0")
+        from .bench import make_case
+
+        for s in args.scenes:   # the --set overrides checked before anything compiles
+            make_case(s, 0.02, integrator=args.integrator, overrides=args.set)
         be = backends.select(args.backend, args.device)
     except Exception as exc:
         print(f"gsph: error: {exc}", file=sys.stderr)
         return 2
     run_bench(be, scenes=args.scenes, counts=counts, dps=args.dp, steps=args.steps, warmup=args.warmup,
               phases=not args.no_phases, cpu=not args.no_cpu, cpu_dp_over_a=args.cpu_dp, cpu_steps=args.cpu_steps,
-              json_path=args.json)
+              json_path=args.json, integrator=args.integrator, overrides=args.set)
     return 0
 
 

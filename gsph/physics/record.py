@@ -13,6 +13,10 @@ from dataclasses import dataclass
 import numpy as np
 
 
+# sph.cell_size -> the cells the neighbour loop searches on either side of a particle's cell
+CELL_REACH = {"2h": 1, "h": 2}
+
+
 @dataclass(frozen=True)
 class Physics:
     dim: int = 2
@@ -30,6 +34,7 @@ class Physics:
     periodic_y: bool = False
     planes: int = 0                    # analytic planes ([[geometry]] fill = "analytic"): a loop of this length
     wall_mirror: bool = True           # repulsive walls and planes fill the fluid's kernel (gsph.physics.boundaries)
+    cell_reach: int = 1                # cells searched on either side: 1 (cells of 2h) or 2 (cells of h)
 
     @property
     def float_type(self):
@@ -58,7 +63,8 @@ class Physics:
                 + f"Tait gamma {self.gamma:g}, "
                 f"density re-init {self.density_reinit}, xsph {'on' if self.xsph else 'off'}, "
                 f"periodic {periodic or 'none'}"
-                + (f", analytic planes {self.planes}{' (mirror)' if self.wall_mirror else ''}" if self.planes else ""))
+                + (f", analytic planes {self.planes}{' (mirror)' if self.wall_mirror else ''}" if self.planes else "")
+                + (", cells of h (5^dim searched)" if self.cell_reach == 2 else ""))
 
     @classmethod
     def from_case(cls, case) -> "Physics":
@@ -69,4 +75,5 @@ class Physics:
                    boundary=p.boundary, gamma=float(p.gamma), wall_slip=p.wall_slip,
                    density_reinit=p.density_reinit, xsph=p.xsph > 0,
                    periodic_x="x" in periodic, periodic_y="y" in periodic,
-                   planes=sum(g.fill == "analytic" for g in case.geometry), wall_mirror=p.wall_mirror)
+                   planes=sum(g.fill == "analytic" for g in case.geometry), wall_mirror=p.wall_mirror,
+                   cell_reach=CELL_REACH[case.sph.cell_size])
