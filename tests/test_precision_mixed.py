@@ -60,7 +60,7 @@ def test_mixed_keeps_the_increments_far_from_the_origin():
     sim, far = sims[X0]
     ws = sim.ws
     assert ws.state.posm.dtype == np.float64 and ws.posm_p.dtype == np.float64
-    assert ws.state.velr.dtype == np.float32 and ws.state.acc.dtype == np.float32 and ws.acc_p.dtype == np.float32
+    assert ws.state.velr.dtype == np.float32 and ws.state.acc.dtype == np.float32 and ws.velr_p.dtype == np.float32
     near = sims[0.0][1]
     f = near.kind == 0
     moved = np.abs(near.posm[f, :2] - sims[0.0][0].initial.posm[f, :2]).max()
