@@ -54,3 +54,19 @@ def test_incident_reflected_separates_a_damped_wave_and_its_reflection():
     assert fit["k"] == pytest.approx(k, rel=0.002) and fit["mu"] == pytest.approx(mu, abs=0.01)
     plain = along_flume(x, amps)                     # ignoring the reflection biases the fit
     assert abs(plain["a0"] / 0.024 - 1) > abs(fit["a0"] / 0.024 - 1)
+
+
+def test_stokes_wavenumber_deep_water_limit_and_finite_depth():
+    from gsph.scene.motion import stokes_wavenumber, wavenumber
+
+    g, k0, a = 9.81, 4.0, 0.02
+    omega = math.sqrt(g * k0) * (1 + 0.5 * (k0 * a) ** 2)       # Stokes deep water: omega = sqrt(g k) (1 + (ka)^2 / 2)
+    assert stokes_wavenumber(omega, 50.0, a) == pytest.approx(k0, rel=2e-5)
+    assert stokes_wavenumber(omega, 50.0, 0.0) == pytest.approx(wavenumber(omega, 50.0), rel=1e-12)
+    # kh = 1: D = (cosh 4 + 8 - 2 tanh^2 1) / (8 sinh^4 1) = 2.2383; omega^2 = g k tanh(kh) (1 + (ka)^2 D) at the answer
+    d = 0.25
+    omega = math.sqrt(g * 4.0 * math.tanh(1.0))
+    k = stokes_wavenumber(omega, d, 0.025)
+    D = (math.cosh(4 * k * d) + 8 - 2 * math.tanh(k * d) ** 2) / (8 * math.sinh(k * d) ** 4)
+    assert omega ** 2 == pytest.approx(g * k * math.tanh(k * d) * (1 + (k * 0.025) ** 2 * D), rel=1e-12)
+    assert 0.984 < k / 4.0 < 0.988                             # 1.4 % longer than linear at ka = 0.1

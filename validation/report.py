@@ -20,11 +20,13 @@ import dambreak2d  # noqa: E402
 import solitary_runup  # noqa: E402
 import spheric2  # noqa: E402
 import wave_setup  # noqa: E402
+import wavemaker  # noqa: E402
 
 SECTIONS = [("2D dam break", dambreak2d, "python validation/dambreak2d.py --resolutions 20,40,60"),
             ("SPHERIC test 2", spheric2, "bash validation/gpu_session.sh (GPU)"),
             ("solitary wave run-up", solitary_runup, "python validation/solitary_runup.py --H 0.3"),
-            ("wave setup", wave_setup, "bash validation/gpu_session.sh (GPU)")]
+            ("wave setup", wave_setup, "bash validation/gpu_session.sh (GPU)"),
+            ("regular waves from a piston and a flap", wavemaker, "python validation/wavemaker.py --quick")]
 
 
 def build(outputs: list[Path], doc: Path, note: str = "") -> str:

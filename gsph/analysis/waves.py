@@ -252,12 +252,12 @@ def along_flume(x, amplitudes) -> dict:
 
 
 def incident_reflected(x, amplitudes, k_guess: float, k_range: float = 0.1, mu_max: float | None = None,
-                       n: int = 201) -> dict:
+                       n: int = 201, n_mu: int = 51) -> dict:
     """Mansard & Funke (1980) least squares with damping: complex first-harmonic amplitudes at
     gauges x (from the paddle) fitted by a_i exp(-q x) + a_r exp(q x), q = mu + i k: a damped
     incident wave and its reflection from the far end. k is searched within k_guess (1 +- k_range),
-    mu within [0, mu_max] (default 0.5 k_guess / (2 pi): half an e-fold per wavelength); a_i, a_r by
-    linear least squares. Returns a0 = |a_i| (at x = 0), kr = |a_r| / |a_i|, k, mu, rms."""
+    mu within [0, mu_max] (default 0.5 k_guess / (2 pi): half an e-fold per wavelength), on grids of n
+    and n_mu values; a_i, a_r by linear least squares. Returns a0 = |a_i| (at x = 0), kr = |a_r| / |a_i|, k, mu, rms."""
     x = np.asarray(x, float)
     a = np.asarray(amplitudes, complex)
     if len(x) < 4 or len(x) != len(a):
@@ -266,7 +266,7 @@ def incident_reflected(x, amplitudes, k_guess: float, k_range: float = 0.1, mu_m
         mu_max = 0.5 * k_guess / math.pi
     best = None
     for k in np.linspace(k_guess * (1 - k_range), k_guess * (1 + k_range), n):
-        for mu in np.linspace(0.0, mu_max, 51):
+        for mu in np.linspace(0.0, mu_max, n_mu):
             q = mu + 1j * k
             B = np.c_[np.exp(-q * x), np.exp(q * x)]
             c = np.linalg.lstsq(B, a, rcond=None)[0]

@@ -45,6 +45,22 @@ def wavenumber(omega: float, depth: float, g: float = 9.81) -> float:
     return k
 
 
+def stokes_wavenumber(omega: float, depth: float, a: float, g: float = 9.81) -> float:
+    """k of Stokes' amplitude dispersion (third order, no mean current):
+    omega^2 = g k tanh(k d) (1 + (k a)^2 D), D = (cosh 4kd + 8 - 2 tanh^2 kd) / (8 sinh^4 kd),
+    a the first-harmonic amplitude (deep water: omega = sqrt(g k) (1 + (k a)^2 / 2)). Waves of
+    finite height are longer than linear theory's at the same period."""
+    k = wavenumber(omega, depth, g)
+    for _ in range(100):
+        kd = k * depth
+        D = 1.0 if kd > 20.0 else (math.cosh(4 * kd) + 8.0 - 2.0 * math.tanh(kd) ** 2) / (8.0 * math.sinh(kd) ** 4)
+        k_new = wavenumber(omega / math.sqrt(1.0 + (k * a) ** 2 * D), depth, g)
+        if abs(k_new - k) < 1e-13 * k:
+            return k_new
+        k = k_new
+    return k
+
+
 def biesel_piston(kh: float) -> float:
     """Wave height over piston stroke, H/S = 2 (cosh 2kh - 1) / (sinh 2kh + 2kh)."""
     return 2.0 * (math.cosh(2 * kh) - 1.0) / (math.sinh(2 * kh) + 2 * kh)

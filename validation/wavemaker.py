@@ -1,0 +1,224 @@
+"""Regular waves from a piston and a flap in a flat 2D flume: height against linear wavemaker theory, wavelength against the dispersion relation, kh from 0.5 to 3.
+
+    python validation/wavemaker.py [--backend cpu] [--kinds piston,flap] [--kh 0.5,1,2,3] [--n 16] [--quick] [--out out/validation]
+
+For each paddle and kh, a flume of depth d = 0.25 m (`flume_case`): the paddle at x = 0 driven
+for the target height H through Biesel's transfer function (cases' motion `wave_height`), a
+transect of gauges every 0.05 m from 2 d (past the evanescent modes) over about one wavelength,
+a sponge of one wavelength (at least 1 m, strength 3 omega) at the far end. Written to
+OUT/wavemaker/<kind>_kh<kh>_n<n>/ (case.toml, transect.nc, run.json). --quick: n = 12 (d/12) and
+two periods analysed instead of three (the CI-sized runs, minutes on one core each).
+
+`validation/report.py OUT` fits, for each run, the first harmonic of eta at every transect gauge
+(least squares over whole periods once the wave train has passed the last gauge and settled:
+ramp + x / c_g + 2 T) with a damped incident wave and its reflection (Mansard & Funke with
+damping, gsph.analysis.waves.incident_reflected): a0 (the generated amplitude, at the paddle),
+the wavenumber k, the damping mu and the reflection coefficient. It compares 2 a0 with H
+(Biesel), k with the linear dispersion relation and with Stokes' third-order amplitude dispersion
+(gsph.scene.motion.stokes_wavenumber, at the mean measured first-harmonic amplitude), and reports mu L, the
+fraction of the first harmonic lost per wavelength. Targets (issue 9): height within 5 %,
+wavelength within 2 %.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import common  # noqa: E402
+
+G = 9.81
+DEPTH = 0.25
+H_OVER_D = {0.5: 0.1, 1.0: 0.2, 2.0: 0.16, 3.0: 0.12}   # steepness H/L 0.008, 0.032, 0.051, 0.057
+H_OVER_DP = 1.7          # the wavemaker defaults (docs/scenes.md, "Wave generation accuracy")
+ALPHA = 0.01
+C0 = 12.0
+
+
+def wave(kh: float, depth: float = DEPTH):
+    """omega, T, k, L, c_g of the linear wave of relative depth kh."""
+    k = kh / depth
+    omega = math.sqrt(G * k * math.tanh(kh))
+    cg = 0.5 * omega / k * (1.0 + 2.0 * kh / math.sinh(2.0 * kh))
+    return omega, 2.0 * math.pi / omega, k, 2.0 * math.pi / k, cg
+
+
+def layout(kh: float, depth: float = DEPTH, periods: int = 3) -> dict:
+    """Flume length, transect, sponge and analysis window of one kh."""
+    omega, T, k, L, cg = wave(kh, depth)
+    x0 = 2.0 * depth
+    x1 = x0 + max(L, 1.0)
+    sponge = max(L, 1.0)
+    length = x1 + 0.25 * L + sponge
+    ramp = T
+    t0 = ramp + x1 / cg + 2.0 * T
+    t1 = t0 + periods * T
+    return {"omega": omega, "T": T, "k": k, "L": L, "cg": cg, "x0": x0, "x1": x1, "length": length,
+            "sponge_start": length - sponge, "ramp": ramp, "t0": t0, "t1": t1}
+
+
+def flume_case(kind: str, kh: float, n: int, depth: float = DEPTH, periods: int = 3) -> dict:
+    """The case (a dict for TOML) of one flume run; dp = depth / n."""
+    lay = layout(kh, depth, periods)
+    H = H_OVER_D[kh] * depth
+    dp = depth / n
+    th = math.ceil(2.0 * H_OVER_DP - 1e-9) * dp          # the paddle fills the kernel support
+    motion = {"type": f"{kind}_regular", "wave_height": H, "period": lay["T"], "depth": depth, "ramp": lay["ramp"]}
+    if kind == "flap":
+        motion["hinge"] = [0.0, 0.0]
+    return {
+        "schema_version": 1,
+        "case": {"name": f"wavemaker_{kind}_kh{kh:g}",
+                 "title": f"{kind} wavemaker, kh = {kh:g}: height against Biesel, wavelength against dispersion"},
+        "domain": {"dim": 2},
+        "tank": {"lo": [-th, 0.0], "hi": [lay["length"], 2.0 * depth], "open_top": True},
+        "fluid": [{"lo": [0.0, 0.0], "hi": [lay["length"], depth]}],
+        "geometry": [{"name": "paddle", "shape": "box", "fill": "solid", "layers": "full",
+                      "lo": [-th, 0.0], "hi": [0.0, 1.8 * depth], "motion": motion}],
+        "damping": [{"axis": "x", "start": lay["sponge_start"], "end": lay["length"], "strength": 3.0 * lay["omega"]}],
+        "sph": {"dp": dp, "h_over_dp": H_OVER_DP},
+        "physics": {"c0": C0, "viscosity": "artificial", "alpha": ALPHA, "diffusion": "fourtakas", "delta": 0.1,
+                    "precision": "double"},
+        "time": {"t_end": lay["t1"] + 1e-6},
+        "output": {"particles": {"dt": 0.0}, "gauges": {"dt": lay["T"] / 40.0, "threshold": 0.5, "csv": False},
+                   "transect": {"x": [lay["x0"], lay["x1"] + 1e-9, 0.05]}},
+    }
+
+
+def main(argv=None):
+    import tomli_w
+
+    p = common.parser(__doc__.splitlines()[0], "out/validation")
+    p.add_argument("--kinds", default="piston,flap", help="comma-separated paddles (default piston,flap)")
+    p.add_argument("--kh", default="0.5,1,2,3", help="comma-separated kh among 0.5, 1, 2, 3 (default all)")
+    p.add_argument("--n", type=int, default=16, help="particles per depth, dp = d/n (default 16)")
+    p.add_argument("--quick", action="store_true", help="dp = d/12 and two periods analysed (minutes per run on a CPU)")
+    args = p.parse_args(argv)
+    n = 12 if args.quick else args.n
+    periods = 2 if args.quick else 3
+    for kind in [s for s in args.kinds.split(",") if s]:
+        if kind not in ("piston", "flap"):
+            print(f"wavemaker: --kinds {kind!r}: allowed piston, flap", file=sys.stderr)
+            return 2
+        for kh in [float(s) for s in args.kh.split(",") if s]:
+            if kh not in H_OVER_D:
+                print(f"wavemaker: --kh {kh:g}: allowed {', '.join(f'{x:g}' for x in H_OVER_D)}", file=sys.stderr)
+                return 2
+            label = f"{kind}_kh{kh:g}_n{n}"
+            out = Path(args.out) / "wavemaker" / label
+            out.mkdir(parents=True, exist_ok=True)
+            case = flume_case(kind, kh, n, periods=periods)
+            (out / "case.toml").write_text(tomli_w.dumps(case))
+            lay = layout(kh, DEPTH, periods)
+            sim = common.run_case(out / "case.toml", args.overrides, args.backend, out, label, args.quiet,
+                                  {"kind": kind, "kh": kh, "n": n, "depth": DEPTH, "H": H_OVER_D[kh] * DEPTH,
+                                   "window": [lay["t0"], lay["t1"]], "h_over_dp": H_OVER_DP})
+            print(f"wavemaker: {label} done (t = {sim.t:.3g} s): {out}", flush=True)
+    return 0
+
+
+# ------------------------------------------------------------------------------ comparison
+def analyse(t, x, eta, info: dict) -> dict:
+    """The numbers of one run from its transect eta(time, x) (see the module docstring)."""
+    from gsph.analysis.waves import harmonic, incident_reflected
+    from gsph.scene.motion import biesel_flap, biesel_piston, stokes_wavenumber
+
+    kh, d, H = info["kh"], info["depth"], info["H"]
+    omega, T, k, L, cg = wave(kh, d)
+    t0, t1 = info["window"]
+    t1 = min(t1, float(t[-1]) + float(np.median(np.diff(t))))     # the last sample is one interval before t_end at most
+    t1 = t0 + T * math.floor((t1 - t0) / T + 1e-6)          # whole periods
+    amps = np.array([harmonic(t, eta[:, j], omega, t0, t1) for j in range(len(x))])
+    fit = incident_reflected(x, amps, k, k_range=0.15, mu_max=k / math.pi, n=151, n_mu=101)
+    a_mean = float(np.mean(np.abs(amps)))
+    ks = stokes_wavenumber(omega, d, a_mean, G)                 # at the mean measured amplitude
+    biesel = biesel_piston(kh) if info["kind"] == "piston" else biesel_flap(kh)
+    return {"a0_ratio": 2.0 * fit["a0"] / H, "k_ratio": fit["k"] / k, "k_stokes_ratio": fit["k"] / ks,
+            "stokes_over_linear": ks / k, "muL": fit["mu"] * L, "kr": fit["kr"], "along": 2.0 * np.abs(amps) / H,
+            "mean_ratio": 2.0 * a_mean / H, "x": x, "window": (t0, t1), "periods": round((t1 - t0) / T),
+            "H_over_S": 2.0 * fit["a0"] / (H / biesel), "biesel": biesel, "T": T, "L": L}
+
+
+def report(outputs: list[Path], figdir: Path) -> str:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import xarray as xr
+
+    from gsph.analysis.waves import seconds
+    from gsph.scene.motion import biesel_flap, biesel_piston
+
+    runs = sorted([d for d in common.find_runs(outputs, "wavemaker", "run.json") if (d / "transect.nc").exists()],
+                  key=lambda d: (common.read_run(d)["kind"], common.read_run(d)["n"], common.read_run(d)["kh"]))
+    if not runs:
+        return ""
+    lines = ["## Regular waves from a piston and a flap (linear wavemaker theory, dispersion)", "",
+             "`validation/wavemaker.py`: flat flume of depth d = 0.25 m, the paddle driven for the target height H "
+             "through Biesel's transfer function, half-cosine ramp of one period, sponge of one wavelength (at least "
+             f"1 m, strength 3 omega) at the far end; h = {H_OVER_DP} dp, Wendland C2, alpha = {ALPHA}, Fourtakas "
+             f"density diffusion delta = 0.1, c0 = {C0:g} m/s, double precision, dynamic no-slip walls. Transect every 0.05 m from 2 d "
+             "over about one wavelength (threshold 0.5); first harmonic over whole periods once the train has settled "
+             "at the last gauge, fitted by a damped incident wave plus its reflection (Mansard-Funke with damping): "
+             "a0 at the paddle, k, mu, reflection K_r. Targets (issue 9): 2 a0 / H within 5 %, k within 2 % (of the "
+             "linear dispersion relation, and of Stokes' third-order amplitude dispersion at the mean measured first-harmonic amplitude). "
+             "mu L: first harmonic lost per wavelength, e-folds. Command: `python validation/wavemaker.py` "
+             "(`--quick`: d/12).", ""]
+    table = ["| run | kh | H/d | H/dp | particles | simulated (s) | steps | wall (s) | machine | window (periods) | "
+             "2 a0 / H (Biesel) | k / k_linear | k / k_Stokes | mu L | K_r | mean height along / H |",
+             "|" + "---|" * 16]
+    fig, axs = plt.subplots(1, 3, figsize=(15, 4.6))
+    khs = np.linspace(0.3, 3.3, 100)
+    axs[0].plot(khs, [biesel_piston(q) for q in khs], "k-", label="Biesel piston")
+    axs[0].plot(khs, [biesel_flap(q) for q in khs], "k--", label="Biesel flap")
+    for d in runs:
+        info = common.read_run(d)
+        with xr.open_dataset(d / "transect.nc") as tr:
+            t = seconds(tr["eta"])
+            x = np.asarray(tr["x"].values, float)
+            eta = np.asarray(tr["eta"].values, float)
+        r = analyse(t, x, eta, info)
+        reached = info["t_end"] >= info["window"][1] - 1e-3
+        note = "" if reached else f" (stopped at t = {info['t_end']:.3g} s)"
+        table.append(f"| {info['label']}{note} | {info['kh']:g} | {info['H'] / info['depth']:.2g} | "
+                     f"{info['H'] / info['dp']:.2g} | {info['n_particles']} | {info['t_end']:.3g} | {info['steps']} | "
+                     f"{info['wall_s']:.0f} | {info['machine']} | {r['window'][0]:.2f}-{r['window'][1]:.2f} ({r['periods']}) | "
+                     f"{r['a0_ratio']:.3f} | {r['k_ratio']:.3f} | {r['k_stokes_ratio']:.3f} | {r['muL']:.3f} | "
+                     f"{r['kr']:.3f} | {r['mean_ratio']:.3f} |")
+        c = "C0" if info["kind"] == "piston" else "C1"
+        mk = "o" if info["n"] >= 16 else "s"
+        lbl = f"{info['kind']} d/{info['n']}"
+        axs[0].plot([info["kh"]], [r["H_over_S"]], mk, color=c, label=lbl if lbl not in axs[0].get_legend_handles_labels()[1] else None)
+        axs[1].plot([info["kh"]], [r["a0_ratio"]], mk, color=c, label=lbl if lbl not in axs[1].get_legend_handles_labels()[1] else None)
+        axs[2].plot([info["kh"]], [r["k_ratio"]], mk, color=c, mfc="none",
+                    label=(lbl + " / linear") if (lbl + " / linear") not in axs[2].get_legend_handles_labels()[1] else None)
+        axs[2].plot([info["kh"]], [r["k_stokes_ratio"]], mk, color=c,
+                    label=(lbl + " / Stokes") if (lbl + " / Stokes") not in axs[2].get_legend_handles_labels()[1] else None)
+    axs[0].set_xlabel("kh")
+    axs[0].set_ylabel("H / S")
+    axs[0].set_title("generated height over stroke")
+    axs[1].axhspan(0.95, 1.05, color="0.9")
+    axs[1].set_xlabel("kh")
+    axs[1].set_ylabel("2 a0 / H_target")
+    axs[1].set_title("generated height / Biesel (band: 5 %)")
+    axs[2].axhspan(0.98, 1.02, color="0.9")
+    axs[2].set_xlabel("kh")
+    axs[2].set_ylabel("k / k_theory")
+    axs[2].set_title("wavenumber (band: 2 %)")
+    for a in axs:
+        a.grid(alpha=0.3)
+        a.legend(fontsize=7)
+    fig.tight_layout()
+    figdir.mkdir(parents=True, exist_ok=True)
+    fig.savefig(figdir / "wavemaker.png", dpi=110)
+    plt.close(fig)
+    lines += ["![wavemaker](validation/wavemaker.png)", "", *table, ""]
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
