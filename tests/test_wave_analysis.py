@@ -70,3 +70,39 @@ def test_stokes_wavenumber_deep_water_limit_and_finite_depth():
     D = (math.cosh(4 * k * d) + 8 - 2 * math.tanh(k * d) ** 2) / (8 * math.sinh(k * d) ** 4)
     assert omega ** 2 == pytest.approx(g * k * math.tanh(k * d) * (1 + (k * 0.025) ** 2 * D), rel=1e-12)
     assert 0.984 < k / 4.0 < 0.988                             # 1.4 % longer than linear at ka = 0.1
+
+
+def test_wavemaker_report_on_a_synthetic_flume(tmp_path):
+    """validation/wavemaker.py's analysis on a known transect: a damped incident wave of 0.97 the
+    target height, 1 % shorter than linear theory, with a 5 % reflection."""
+    import json
+    import sys
+    from pathlib import Path
+
+    import xarray as xr
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "validation"))
+    import wavemaker
+
+    kh, kind = 2.0, "piston"
+    omega, T, k, L, cg = wavemaker.wave(kh)
+    lay = wavemaker.layout(kh, periods=2)
+    H = wavemaker.H_OVER_D[kh] * wavemaker.DEPTH
+    x = np.arange(lay["x0"], lay["x1"] + 1e-9, 0.05)
+    t = np.arange(0.0, lay["t1"], T / 40)
+    q = 0.05 / L + 1j * 1.01 * k                                   # mu L = 0.05, k = 1.01 k_linear
+    a = 0.97 * H / 2 * (np.exp(-q * x) + 0.05 * np.exp(0.8j) * np.exp(q * x))
+    eta = np.real(a[None, :] * np.exp(1j * omega * t)[:, None])
+    d = tmp_path / "wavemaker" / f"{kind}_kh2_n12"
+    d.mkdir(parents=True)
+    xr.Dataset({"eta": (("time", "x"), eta)}, coords={"time": t, "x": x}).to_netcdf(d / "transect.nc")
+    info = {"label": d.name, "kind": kind, "kh": kh, "n": 12, "depth": wavemaker.DEPTH, "H": H,
+            "window": [lay["t0"], lay["t1"]], "dp": wavemaker.DEPTH / 12, "n_particles": 1, "t_end": lay["t1"],
+            "steps": 1, "wall_s": 1.0, "machine": "test"}
+    (d / "run.json").write_text(json.dumps(info))
+    r = wavemaker.analyse(t, x, eta, info)
+    assert r["a0_ratio"] == pytest.approx(0.97, abs=0.005) and r["k_ratio"] == pytest.approx(1.01, abs=0.003)
+    assert r["muL"] == pytest.approx(0.05, abs=0.01) and r["kr"] == pytest.approx(0.05, abs=0.005)
+    assert r["periods"] == 2
+    text = wavemaker.report([tmp_path], tmp_path / "fig")
+    assert "| piston_kh2_n12 | 2 |" in text and (tmp_path / "fig" / "wavemaker.png").exists()

@@ -257,23 +257,31 @@ def incident_reflected(x, amplitudes, k_guess: float, k_range: float = 0.1, mu_m
     gauges x (from the paddle) fitted by a_i exp(-q x) + a_r exp(q x), q = mu + i k: a damped
     incident wave and its reflection from the far end. k is searched within k_guess (1 +- k_range),
     mu within [0, mu_max] (default 0.5 k_guess / (2 pi): half an e-fold per wavelength), on grids of n
-    and n_mu values; a_i, a_r by linear least squares. Returns a0 = |a_i| (at x = 0), kr = |a_r| / |a_i|, k, mu, rms."""
+    and n_mu values, then on a grid 20 times finer around the best point; a_i, a_r by linear least
+    squares. Returns a0 = |a_i| (at x = 0), kr = |a_r| / |a_i|, k, mu, rms."""
     x = np.asarray(x, float)
     a = np.asarray(amplitudes, complex)
     if len(x) < 4 or len(x) != len(a):
         raise ValueError(f"incident_reflected: need at least 4 gauges with one amplitude each, got {len(x)} and {len(a)}")
     if mu_max is None:
         mu_max = 0.5 * k_guess / math.pi
-    best = None
-    for k in np.linspace(k_guess * (1 - k_range), k_guess * (1 + k_range), n):
-        for mu in np.linspace(0.0, mu_max, n_mu):
-            q = mu + 1j * k
-            B = np.c_[np.exp(-q * x), np.exp(q * x)]
-            c = np.linalg.lstsq(B, a, rcond=None)[0]
-            r = float(np.sum(np.abs(B @ c - a) ** 2))
-            if best is None or r < best[0]:
-                best = (r, k, mu, c)
-    r, k, mu, c = best
+    def search(ks, mus, best=None):
+        for k in ks:
+            for mu in mus:
+                q = mu + 1j * k
+                B = np.c_[np.exp(-q * x), np.exp(q * x)]
+                c = np.linalg.lstsq(B, a, rcond=None)[0]
+                r = float(np.sum(np.abs(B @ c - a) ** 2))
+                if best is None or r < best[0]:
+                    best = (r, k, mu, c)
+        return best
+
+    ks = np.linspace(k_guess * (1 - k_range), k_guess * (1 + k_range), n)
+    mus = np.linspace(0.0, mu_max, n_mu)
+    r, k, mu, c = best = search(ks, mus)
+    # then a grid 20 times finer around the best point (within one coarse step)
+    dk, dmu = ks[1] - ks[0], mus[1] - mus[0]
+    r, k, mu, c = search(np.linspace(k - dk, k + dk, 41), np.linspace(max(0.0, mu - dmu), min(mu_max, mu + dmu), 41), best)
     return {"a0": float(abs(c[0])), "kr": float(abs(c[1]) / abs(c[0])), "k": float(k), "mu": float(mu),
             "rms": float(math.sqrt(r / len(x)))}
 
