@@ -216,7 +216,13 @@ def report(outputs: list[Path], figdir: Path) -> str:
     figdir.mkdir(parents=True, exist_ok=True)
     fig.savefig(figdir / "wavemaker.png", dpi=110)
     plt.close(fig)
-    lines += ["![wavemaker](validation/wavemaker.png)", "", *table, ""]
+    lines += ["![wavemaker](validation/wavemaker.png)", "", *table, "",
+              "k / k_Stokes uses the mean measured first-harmonic amplitude; mean height along / H is the first "
+              "harmonic averaged over the transect (2 d to 2 d + one wavelength, at least 1 m), which the numerical "
+              "damping mu L lowers below 2 a0 / H. Both the damping and the dispersion error shrink with H/dp and "
+              "L/dp (docs/scenes.md, \"Wave generation accuracy\": a progressive wave loses 2-6 % a period at "
+              "h = 1.7 dp from d/8); the --quick runs resolve the height of the kh = 0.5 and kh = 3 waves with about one "
+              "particle, so their damping and wavelength are the resolution's, not the wavemaker's.", ""]
     return "\n".join(lines)
 
 
