@@ -1,4 +1,4 @@
-"""Regular waves from a piston and a flap in a flat 2D flume: height against linear wavemaker theory, wavelength against the dispersion relation, kh from 0.5 to 3.
+"""Regular waves from a piston and a flap in a flat 2D flume: height against Biesel, wavelength against dispersion, kh 0.5-3.
 
     python validation/wavemaker.py [--backend cpu] [--kinds piston,flap] [--kh 0.5,1,2,3] [--n 16] [--quick] [--out out/validation]
 
