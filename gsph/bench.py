@@ -78,6 +78,7 @@ def scene_data(scene: str) -> dict:
     if scene == "stillwater3d":
         # the same tank at rest: water 0.3 m deep over the whole floor, no obstacle
         data.pop("solids", None)
+        data.get("output", {}).pop("forces", None)     # (it records the obstacle's force)
         data["fluid"] = [{"lo": [0.0, 0.0, 0.0], "hi": [1.6, 0.67, 0.3]}]
         data["case"] = dict(data["case"], name="stillwater3d", title="3D tank at rest",
                             summary="Still water 0.3 m deep in the dambreak3d tank (bench scene).")
