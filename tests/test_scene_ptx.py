@@ -29,7 +29,7 @@ rows = {}
 sigs = {
     "move_body": (make_move_body(F, jit), (f2, f2, u8, i64, f2, u32, f2, types.int64, types.int64)),
     "damp": (make_damp(F, jit), (f2, f2, u8, f2, types.uint32, f)),
-    "body_force": (make_body_force(Physics(dim=3, precision="single"), jit), (f2, f2, u8, u32, u32, u32, f[::1], f2)),
+    "body_force": (make_body_force(Physics(dim=3, precision="single"), jit), (f2, f2, u8, u32, u32, u32, f[::1], f[::1], f2)),
 }
 for name, (fn, args) in sigs.items():
     ptx, _ = cuda.compile_ptx(per_particle_kernel(fn), (types.uint32, types.Tuple(args)), cc=cc, fastmath=True)
