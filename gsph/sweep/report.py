@@ -226,8 +226,8 @@ def build(root: Path, doc: Path, figdir: Path) -> str:
                     findings.setdefault("dp", []).append((s["name"], other, dps, vals, oo))
     L += ["| sweep | other settings | metric | dp | value | slope d ln(err)/d ln(dp) | order p | limit |",
           "|---|---|---|---|---|---|---|---|", *rows, ""] if rows else ["No dp sweep yet.", ""]
-    L += _pairs(sweeps, "physics.precision", "double", "Double precision against single",
-                "cost ratio = compute time single / double; change = error(single) - error(double).", findings)
+    L += _pairs(sweeps, "physics.precision", "double", "Precision against double (single, mixed)",
+                "cost ratio = compute time of the precision / double; change = error(it) - error(double).", findings)
     L += _pairs(sweeps, "physics.diffusion", "molteni", "Density diffusion models (against molteni)",
                 "cost ratio = compute time of the model / molteni (the default of the shipped cases).", findings)
     L += _pairs(sweeps, "physics.boundary", "dynamic", "Boundary models (against dynamic, DBC)",
