@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 from numba import cuda  # module level: the CUDA simulator swaps this global inside kernels
 
+from ..scene.floating import BF_WIDTH, atomic_force_torque, body_force_launcher, host_force_torque
 from .series import SeriesCallback
 from .timeseries import SeriesFile, Static, Var, data_attrs, station_statics
 
@@ -42,16 +43,10 @@ def _cuda_sums():
         i = cuda.grid(1)
         if i < posm.shape[0] and bf[i, 3] < 0 and (use_owned == 0 or owned[i] != 0):
             b = int(-bf[i, 3]) - 1
-            fx = np.float64(bf[i, 0]); fy = np.float64(bf[i, 1]); fz = np.float64(bf[i, 2])
             rx = np.float64(posm[i, 0]) - c0[b, 0]
             ry = np.float64(posm[i, 1]) - c0[b, 1]
             rz = np.float64(posm[i, 2]) - c0[b, 2]
-            cuda.atomic.add(sums, (b, 0), fx)
-            cuda.atomic.add(sums, (b, 1), fy)
-            cuda.atomic.add(sums, (b, 2), fz)
-            cuda.atomic.add(sums, (b, 3), ry * fz - rz * fy)
-            cuda.atomic.add(sums, (b, 4), rz * fx - rx * fz)
-            cuda.atomic.add(sums, (b, 5), rx * fy - ry * fx)
+            atomic_force_torque(sums, b, np.float64(bf[i, 0]), np.float64(bf[i, 1]), np.float64(bf[i, 2]), rx, ry, rz)
             cuda.atomic.add(sums, (b, 6), rx)
             cuda.atomic.add(sums, (b, 7), ry)
             cuda.atomic.add(sums, (b, 8), rz)
@@ -80,8 +75,6 @@ class BodyForces(SeriesCallback):
         self.names = list(case.output.forces.bodies)
 
     def build(self, sim):
-        from ..scene.floating import _COMPILED, BF_WIDTH, make_body_force
-
         case, b = sim.case, sim.backend
         d = case.domain.dim
         pieces = sim.scene.pieces
@@ -96,11 +89,7 @@ class BodyForces(SeriesCallback):
             tag[s - self.pid0:s - self.pid0 + c] = -(k + 1)
             c0[k, :d] = host.posm[s:s + c, :d].astype(np.float64).mean(axis=0)   # ids = rows at the build
         self.c0 = c0
-        key = (repr(b), sim.phys)
-        if key not in _COMPILED:
-            fn = make_body_force(sim.phys, lambda f: b.jit(f, fastmath=False))
-            _COMPILED[key] = b.launcher(fn)
-        self.launch = _COMPILED[key]
+        self.launch = body_force_launcher(sim)
         F = sim.kernels.F
         self.F = F
         self.width = BF_WIDTH
@@ -171,8 +160,7 @@ class BodyForces(SeriesCallback):
             r = np.zeros((len(idx), 3))
             r[:, :] = s.posm[idx, :3].astype(np.float64) - self.c0[piece]
             sums = np.zeros((len(self.names), NSUM))
-            np.add.at(sums[:, 0:3], piece, f)
-            np.add.at(sums[:, 3:6], piece, np.cross(r, f))
+            sums[:, 0:6] = host_force_torque(piece, f, r, len(self.names))
             np.add.at(sums[:, 6:9], piece, r)
             np.add.at(sums[:, 9], piece, 1.0)
         sums = np.asarray(sim.allreduce(sums), np.float64)

@@ -188,6 +188,34 @@ def contact_parameters(case, c0: float) -> np.ndarray:
 _COMPILED: dict = {}
 
 
+def body_force_launcher(sim):
+    """The compiled body-force pass of this backend and physics (shared with gsph.io.forces)."""
+    b = sim.backend
+    key = (repr(b), sim.phys)
+    if key not in _COMPILED:
+        _COMPILED[key] = b.launcher(make_body_force(sim.phys, lambda f: b.jit(f, fastmath=False)))
+    return _COMPILED[key]
+
+
+@cuda.jit(device=True)
+def atomic_force_torque(sums, b, fx, fy, fz, rx, ry, rz):
+    """sums[b, 0:3] += f and sums[b, 3:6] += r x f, atomically."""
+    cuda.atomic.add(sums, (b, 0), fx)
+    cuda.atomic.add(sums, (b, 1), fy)
+    cuda.atomic.add(sums, (b, 2), fz)
+    cuda.atomic.add(sums, (b, 3), ry * fz - rz * fy)
+    cuda.atomic.add(sums, (b, 4), rz * fx - rx * fz)
+    cuda.atomic.add(sums, (b, 5), rx * fy - ry * fx)
+
+
+def host_force_torque(index, f, r, n) -> np.ndarray:
+    """(n, 6): per group index, the sum of the forces f (m, 3) and of r x f (r: (m, 3))."""
+    out = np.zeros((n, 6))
+    np.add.at(out[:, :3], index, f)
+    np.add.at(out[:, 3:], index, np.cross(r, f))
+    return out
+
+
 def _cuda_tag():
     @cuda.jit
     def tag_kernel(kind, pid, refbody, pid0, nref, share, bf):
@@ -215,14 +243,8 @@ def _cuda_reduce():
             k = pid[i] - pid0
             if k >= 0 and k < nref:
                 b = refbody[k]
-                fx = bf[i, 0]; fy = bf[i, 1]; fz = bf[i, 2]
-                rx = posm[i, 0] - com[b, 0]; ry = posm[i, 1] - com[b, 1]; rz = posm[i, 2] - com[b, 2]
-                cuda.atomic.add(sums, (b, 0), fx)
-                cuda.atomic.add(sums, (b, 1), fy)
-                cuda.atomic.add(sums, (b, 2), fz)
-                cuda.atomic.add(sums, (b, 3), ry * fz - rz * fy)
-                cuda.atomic.add(sums, (b, 4), rz * fx - rx * fz)
-                cuda.atomic.add(sums, (b, 5), rx * fy - ry * fx)
+                atomic_force_torque(sums, b, bf[i, 0], bf[i, 1], bf[i, 2],
+                                    posm[i, 0] - com[b, 0], posm[i, 1] - com[b, 1], posm[i, 2] - com[b, 2])
 
     return reduce_kernel
 
@@ -315,11 +337,7 @@ class FloatingForces:
     def __init__(self, sim, pid0, nref, refbody_host, ref_dev, refbody_dev, nbodies):
         b = sim.backend
         F = sim.kernels.F
-        key = (repr(b), sim.phys)
-        if key not in _COMPILED:
-            fn = make_body_force(sim.phys, lambda f: b.jit(f, fastmath=False))
-            _COMPILED[key] = b.launcher(fn)
-        self.launch = _COMPILED[key]
+        self.launch = body_force_launcher(sim)
         self.backend = b
         self.F = F
         self.bf = b.zeros((sim.ws.n, BF_WIDTH), F)
@@ -418,7 +436,4 @@ class FloatingForces:
         body = self.refbody_host[k[ok]]
         f = self.bf[idx, :3].astype(float)
         r = s.posm[idx, :3].astype(float) - com[body]
-        out = np.zeros((self.nb, 6))
-        np.add.at(out[:, :3], body, f)
-        np.add.at(out[:, 3:], body, np.cross(r, f))
-        return out
+        return host_force_torque(body, f, r, self.nb)
