@@ -1,0 +1,75 @@
+#!/usr/bin/env bash
+# Sixth-session GPU calls, one part per call (each <= ~560 s, the machine kept warm between them).
+# Run from the repository root after the device tool's wheel install:
+#   PART=A bash benchmarks/gpu_session6.sh   # issues 4, 7 (and 8's precision cost): timings, card alone
+#   PART=B bash benchmarks/gpu_session6.sh   # issues 8, 9: accuracy sweeps + validation runs sharing the card
+#   PART=C bash benchmarks/gpu_session6.sh   # issues 3, 7: MPI overlap on one card, phases of the reference scene
+# Every part writes under $OUT (default out/gpu6) and ends with one tarball gpu6_$PART.tar.gz.
+set -u
+PART=${PART:-A}
+OUT=${OUT:-out/gpu6}; mkdir -p "$OUT/$PART"
+O="$OUT/$PART"
+export PYTHONUNBUFFERED=1 OMP_WAIT_POLICY=passive
+START=$(date +%s); END=$(( START + ${TOTAL_S:-550} ))
+left() { echo $(( END - $(date +%s) )); }
+lim() { local l; l=$(left); [ "$l" -gt "$1" ] && echo "$1" || echo "$(( l > 5 ? l : 5 ))"; }  # lim CAP
+{ date -u; nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv,noheader; cat COMMIT 2>/dev/null; } | tee "$O/card.txt"
+TTS="python3 benchmarks/time_to_solution.py --dp 0.004 --backend cuda --integrator verlet --set sph.cell_size=\"h\" --set sph.cell_skin=0.25 --set time.cfl=0.3"
+
+if [ "$PART" = A ]; then
+  # the image's own MPI (issue 3: CUDA-aware?) before our mpich wheel shadows it
+  { env -u PYTHONPATH /usr/bin/python3 -c "from mpi4py import MPI; print(MPI.Get_library_version())";
+    which ompi_info mpichversion mpirun; ompi_info --parsable --all 2>/dev/null | grep -i "cuda_support"; } > "$O/mpi.txt" 2>&1
+  # real-GPU correctness first: CUDA against CPU, forces.nc's sums, prepared launches against numba's
+  GSPH_TEST_GPU=1 timeout "$(lim 170)" python3 -m pytest -q -rf tests/test_gpu.py tests/test_gpu_launch.py > "$O/gpu_tests.log" 2>&1
+  echo "gpu tests rc=$?"; tail -4 "$O/gpu_tests.log"
+  if grep -q "test_gpu_launch.py.*FAILED\|FAILED tests/test_gpu_launch" "$O/gpu_tests.log" || ! grep -q passed "$O/gpu_tests.log"; then
+    export GSPH_CUDA_LAUNCH=numba
+  else
+    export GSPH_CUDA_LAUNCH=prepared
+  fi
+  echo "launches: $GSPH_CUDA_LAUNCH" | tee -a "$O/card.txt"
+  # issue 7: the whole first second of the reference scene (2.67 M particles), front and obstacle force
+  timeout "$(lim 85)" $TTS --t-end 1.0 --json "$O/tts_1s.json" 2>&1 | grep -v -i warn | tail -3
+  # issue 4: the wall mirror's cost (Lennard-Jones, Monaghan-Kajtar), baseline runs between
+  timeout "$(lim 140)" python3 benchmarks/bench_models.py --dp 0.005 --steps 150 \
+    --only "boundary lennard_jones" "boundary monaghan_kajtar" --json "$O/models_mirror.json" > "$O/models_mirror.log" 2>&1
+  tail -6 "$O/models_mirror.log"
+  # issue 7: flatness, 1M .. 64M, Verlet with the same settings
+  timeout "$(lim 90)" python3 -m gsph bench --backend cuda --scenes dambreak3d --n 1M 4M 16M 64M --steps 20 --warmup 5 \
+    --no-cpu --no-phases --integrator verlet --set 'sph.cell_size="h"' --set sph.cell_skin=0.25 --set time.cfl=0.3 \
+    --json "$O/sweep.json" 2>&1 | grep -v -i warn | tail -8
+  # issue 8: the cost of mixed and double precision (Verlet, dp 0.005)
+  for p in single mixed double; do
+    [ "$(left)" -gt 25 ] || break
+    timeout "$(lim 55)" python3 -m gsph bench --backend cuda --scenes dambreak3d --dp 0.005 --steps 100 --warmup 10 \
+      --integrator verlet --set "physics.precision=\"$p\"" --no-phases --no-cpu --json "$O/bench_verlet_$p.json" > "$O/bench_$p.log" 2>&1
+    tail -2 "$O/bench_$p.log"
+  done
+fi
+
+if [ "$PART" = B ]; then
+  budget=$(( $(left) - 30 ))
+  ( OUT="$O/val" BUDGET=$budget bash validation/gpu_session4.sh > "$O/val.log" 2>&1 ) &
+  S="python3 -m gsph sweep --in-process --backend cuda"
+  DB="cases/dambreak2d.toml --set time.t_end=0.23 --set output.particles.dt=0.01"
+  mkdir -p "$O/acc"
+  ( timeout $budget $S $DB --vary sph.dp=0.0073,0.00365,0.001825,0.0009125 --vary physics.precision=single,double --out "$O/acc/dambreak2d_dp_gpu" > "$O/acc/db_dp.log" 2>&1 ) &
+  ( timeout $budget $S $DB --set sph.dp=0.001825 --vary physics.diffusion=none,molteni,ferrari,fourtakas --out "$O/acc/dambreak2d_diffusion_gpu" > "$O/acc/db_diff.log" 2>&1 ) &
+  ( timeout $budget $S cases/standingwave2d.toml --vary sph.dp=0.02,0.01,0.005 --vary physics.diffusion=molteni,fourtakas --out "$O/acc/standingwave2d_dp_gpu" > "$O/acc/sw.log" 2>&1 ) &
+  ( timeout $budget $S cases/wavemaker2d.toml --vary sph.dp=0.03,0.015,0.0075 --out "$O/acc/wavemaker2d_dp_gpu" > "$O/acc/wm.log" 2>&1 ) &
+  wait
+  tail -12 "$O/val.log"; for f in "$O"/acc/*.log; do echo "== $f"; grep -v -i warn "$f" | tail -3; done
+fi
+
+if [ "$PART" = C ]; then
+  # issue 7: every pass timed on the first 0.4 s of the reference scene
+  timeout "$(lim 60)" $TTS --t-end 0.4 --phases --json "$O/tts_04_phases.json" 2>&1 | grep -v -i warn | tail -3
+  # issue 3: the halo refresh overlapped with the force pass, 2 ranks on one card (cells of 2h)
+  OUT="$O/mpi" STEPS=${STEPS:-200} CELLS="2h" RUN_TIMEOUT=$(( ($(left) - 20) / 3 )) bash benchmarks/mpi_overlap.sh 2>&1 | tail -8
+fi
+
+rm -rf "$O"/*/*/particles "$O"/*/*/*/particles "$O"/*/*/checkpoint "$O"/*/*/*/checkpoint "$O"/mpi/*/particles "$O"/mpi/*/checkpoint
+T=$(mktemp -d); tar czf "$T/gpu6_$PART.tar.gz" --exclude particles --exclude checkpoint --exclude '*.nc.part' -C "$O" . \
+  && rm -rf "${O:?}" && mkdir -p "$OUT" && mv "$T/gpu6_$PART.tar.gz" "$OUT/"
+ls -la "$OUT"; echo "== part $PART done after $(( $(date +%s) - START )) s"
