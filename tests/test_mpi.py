@@ -67,10 +67,17 @@ def one_rank(case_path, overrides, steps):
     case = load_case(case_path, [*overrides, "sph.reuse_cells=false"])
     sim = Simulation(case, backend=CPU(), write_output=False, log=lambda m: None)
     sim.integrator.start(sim)
+    for cb in sim.callbacks:   # the scene's (moving and floating bodies), as the driver runs them
+        cb.start(sim)
     rows = []
     for _ in range(steps + 1):
         if rows:
+            for cb in sim.callbacks:
+                if hasattr(cb, "before_step"):
+                    cb.before_step(sim)
             sim.advance()
+            for cb in sim.callbacks:
+                cb.after_step(sim)
         s = sim.host_state()
         rows.append([sim.step, s.n, float(s.posm[:, 3].astype(np.float64).sum())])
     return s.sorted_by_id(), np.array(rows), sim.t

@@ -65,3 +65,31 @@ def test_gauges_and_probes_two_ranks_equal_one_rank(tmp_path):
     np.testing.assert_allclose(e2, e1, atol=1e-9)
     np.testing.assert_allclose(p2, p1, rtol=1e-9, atol=1e-6)
     np.testing.assert_allclose(u2, u1, rtol=1e-9, atol=1e-12)
+
+
+@needs_mpirun
+def test_forces_of_a_body_across_the_slab_face_two_ranks_equal_one_rank(tmp_path):
+    """forces.nc on 2 ranks (each sums the piece's particles it owns, after the step, with its
+    halo copies refreshed) equals 1 rank: a bore from a raised column at the left end runs over a
+    fixed box whose left face lies next to the slab face (x = 0.41 m, bounds [0, 7, 17])."""
+    from test_mpi_halo import FLOATING
+
+    text = FLOATING.replace("floating = { density = 400.0 }\n", "").replace("center = [0.53, 0.19]", "center = [0.5, 0.1]")
+    text = text.replace('boundary = "mdbc"', 'boundary = "dynamic"')   # halos of one column
+    # a raised column at the left end: its bore runs over the box and through the face
+    text = text.replace("[[geometry]]", "[[fluid]]\nlo = [0.0, 0.2]\nhi = [0.2, 0.32]\n[[geometry]]", 1)
+    text = text.replace("t_end = 10.0", "t_end = 0.05").replace("progress_interval = 0", """progress_interval = 0
+dir = "OUT"
+particles = { dt = 0 }
+forces = { dt = 0.005, bodies = ["box"] }""").replace("[sph]", "[decomp]\nbalance_every = 0\n[sph]\nreuse_cells = false")
+    res = {}
+    for n in (1, 2):
+        out = tmp_path / f"r{n}"
+        case = tmp_path / f"case{n}.toml"
+        case.write_text(text.replace("OUT", str(out)))
+        mpirun(n, "-m", "gsph", case, "--backend", "cpu", "--quiet", timeout=400)
+        with xr.open_dataset(out / "forces.nc") as ds:
+            res[n] = np.stack([ds["fx"].values[:, 0], ds["fy"].values[:, 0]])
+    assert res[1].shape == res[2].shape and res[1].shape[1] >= 8
+    assert np.isfinite(res[1]).all() and np.abs(res[1][1]).max() > 10.0   # the water on the box
+    np.testing.assert_allclose(res[2], res[1], rtol=1e-9, atol=1e-9)

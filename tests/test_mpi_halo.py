@@ -181,3 +181,59 @@ def test_sps_two_ranks_match_one_rank(tmp_path):
     assert res["steps"][-1, 4] > 0
     ref, _, _ = one_rank(case, sets, 150)
     assert_same(ref, res, 1e-10)
+
+
+# A floating box in still water, cut by the slab face (particle quantiles put it at x ~ 0.4 m,
+# the box's centre): its force and torque are sums over both ranks' body particles, each next to
+# the other rank's fluid.
+FLOATING = """
+schema_version = 1
+[case]
+name = "float_mpi"
+[domain]
+dim = 2
+[tank]
+lo = [0.0, 0.0]
+hi = [0.8, 0.4]
+[[fluid]]
+lo = [0.0, 0.0]
+hi = [0.8, 0.2]
+[[geometry]]
+name = "box"
+shape = "box"
+fill = "solid"
+center = [0.53, 0.19]
+size = [0.16, 0.08]
+rotation = { angle_deg = 8.0 }
+floating = { density = 400.0 }
+[sph]
+dp = 0.02
+[physics]
+precision = "double"
+boundary = "mdbc"
+c0 = 10.0
+diffusion = "molteni"
+[time]
+t_end = 10.0
+[output]
+progress_interval = 0
+"""
+
+
+@needs_mpirun
+@pytest.mark.parametrize("boundary", ["dynamic", "mdbc"])
+def test_floating_body_across_the_slab_face_two_ranks_match_one_rank(tmp_path, boundary):
+    """The body's sums come after the step, when each rank's halo copies were integrated from a
+    partial neighbourhood: they are refreshed first, so the force, the body's motion and every
+    particle match one rank (without it, dynamic walls: 2.7e-10 m and 4.9e-8 of |v|max off)."""
+    case = tmp_path / "float.toml"
+    case.write_text(FLOATING)
+    out = tmp_path / "f.npz"
+    sets = ["decomp.balance_every=0", f'physics.boundary="{boundary}"']
+    mpirun(2, DRIVER, case, out, "--steps", 120, *_sets(*sets))
+    res = np.load(out)
+    assert list(res["bounds"]) == [0, 9, 17]    # the face at x = 0.53 m, the box 0.45 .. 0.61 m
+    ref, _, _ = one_rank(case, sets, 120)
+    body = ref.kind == 2
+    assert np.ptp(ref.posm[body, 1]) > 0 and res["posm"][body, 1].mean() > 0.19 + 0.002   # it rose
+    assert_same(ref, res, 1e-10)

@@ -141,6 +141,10 @@ class BodyForces(SeriesCallback):
         """(force, moment, centroid), each (pieces, 3), summed over the ranks."""
         ws, s, b = sim.ws, sim.ws.state, sim.backend
         n = ws.n
+        if sim.decomp is not None:
+            # sampled after the step: the halo copies as their owners ended it (as for the
+            # floating bodies' sums, gsph.scene.floating)
+            sim.decomp.refresh((s.posm, s.velr))
         self._tag(sim)
         self.launch(n, s.posm, s.velr, s.kind, ws.cellid, ws.offset, ws.gridn, ws.prm, self.contact, self.bf)
         owned = ws.dd_owned if sim.decomp is not None else None

@@ -410,6 +410,10 @@ class FloatingForces:
         ws = sim.ws
         s = ws.state
         m = sim.kernels.models
+        if sim.decomp is not None:
+            # the halo copies as their owners end the step (each rank integrated its copies from
+            # a partial neighbourhood): the sums near a slab face match one rank's
+            sim.decomp.refresh((s.posm, s.velr))
         if m.mdbc:
             # the bodies' densities from the fluid around them now (the step's cells still hold)
             m.launch_mdbc(ws.n, s.posm, s.velr, s.kind, ws.offset, ws.gridn, ws.gridf, ws.prm,

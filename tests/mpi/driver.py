@@ -59,9 +59,17 @@ def run_steps(args):
                  split=[d.rows[1], d.rows[3]] if d and d.rows else [0, 0])
 
     sim.integrator.start(sim)
+    # the scene's callbacks (moving and floating bodies, sponges) as Simulation.run calls them
+    for cb in sim.callbacks:
+        cb.start(sim)
     record()
     for _ in range(args.steps):
+        for cb in sim.callbacks:
+            if hasattr(cb, "before_step"):
+                cb.before_step(sim)
         sim.advance()
+        for cb in sim.callbacks:
+            cb.after_step(sim)
         record()
         if sim.step in args.save_at:
             save(str(args.out).replace(".npz", f"_{sim.step}.npz"))
