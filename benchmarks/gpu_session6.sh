@@ -14,42 +14,47 @@ START=$(date +%s); END=$(( START + ${TOTAL_S:-550} ))
 left() { echo $(( END - $(date +%s) )); }
 lim() { local l; l=$(left); [ "$l" -gt "$1" ] && echo "$1" || echo "$(( l > 5 ? l : 5 ))"; }  # lim CAP
 { date -u; nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv,noheader; cat COMMIT 2>/dev/null; } | tee "$O/card.txt"
-DO=" ${DO:-tests tts mirror sweep precision} "   # part A's steps, in order (a shorter call when machines are scarce)
-want() { case "$DO" in *" $1 "*) return 0;; esac; return 1; }
+DO=${DO:-tests tts mirror sweep precision}
 TTS="python3 benchmarks/time_to_solution.py --dp 0.004 --backend cuda --integrator verlet --set sph.cell_size=\"h\" --set sph.cell_skin=0.25 --set time.cfl=0.3"
 
-if [ "$PART" = A ]; then
-  # the image's own MPI (issue 3: CUDA-aware?) before our mpich wheel shadows it
-  { env -u PYTHONPATH /usr/bin/python3 -c "from mpi4py import MPI; print(MPI.Get_library_version())";
-    which ompi_info mpichversion mpirun; ompi_info --parsable --all 2>/dev/null | grep -i "cuda_support"; } > "$O/mpi.txt" 2>&1
-  # real-GPU correctness first: CUDA against CPU, forces.nc's sums, prepared launches against numba's
-  if want tests; then
-    GSPH_TEST_GPU=1 timeout "$(lim 170)" python3 -m pytest -q -rf tests/test_gpu.py tests/test_gpu_launch.py > "$O/gpu_tests.log" 2>&1
-    echo "gpu tests rc=$?"; tail -4 "$O/gpu_tests.log"
-  fi
-  if [ -n "${GSPH_CUDA_LAUNCH:-}" ]; then :
-  elif grep -q "test_gpu_launch.py.*FAILED\|FAILED tests/test_gpu_launch" "$O/gpu_tests.log" || ! grep -q passed "$O/gpu_tests.log"; then
-    export GSPH_CUDA_LAUNCH=numba
-  else
+# part A's steps, each a function; DO names them in the order they run (a shorter call when
+# machines are scarce). Without the tests in DO the launches stay numba's (unless set).
+step_tests() {   # real-GPU correctness: CUDA against CPU, forces.nc's sums, prepared launches against numba's
+  GSPH_TEST_GPU=1 timeout "$(lim 170)" python3 -m pytest -q -rf tests/test_gpu.py tests/test_gpu_launch.py > "$O/gpu_tests.log" 2>&1
+  echo "gpu tests rc=$?"; tail -4 "$O/gpu_tests.log"
+  if [ -z "${GSPH_CUDA_LAUNCH:-}" ] && grep -q passed "$O/gpu_tests.log" && ! grep -q "FAILED tests/test_gpu_launch" "$O/gpu_tests.log"; then
     export GSPH_CUDA_LAUNCH=prepared
   fi
-  echo "launches: $GSPH_CUDA_LAUNCH" | tee -a "$O/card.txt"
-  # issue 7: the whole first second of the reference scene (2.67 M particles), front and obstacle force
-  want tts && timeout "$(lim 85)" $TTS --t-end 1.0 --json "$O/tts_1s.json" 2>&1 | grep -v -i warn | tail -3
-  # issue 4: the wall mirror's cost (Lennard-Jones, Monaghan-Kajtar), baseline runs between
-  want mirror && timeout "$(lim 140)" python3 benchmarks/bench_models.py --dp 0.005 --steps 150 \
+  echo "launches from here: ${GSPH_CUDA_LAUNCH:-numba}" | tee -a "$O/card.txt"
+}
+step_tts() {     # issue 7: the whole first second of the reference scene (2.67 M particles), front and obstacle force
+  timeout "$(lim 85)" $TTS --t-end 1.0 --json "$O/tts_1s.json" 2>&1 | grep -v -i warn | tail -3
+}
+step_mirror() {  # issue 4: the wall mirror's cost (Lennard-Jones, Monaghan-Kajtar), baseline runs between
+  timeout "$(lim 140)" python3 benchmarks/bench_models.py --dp 0.005 --steps 150 \
     --only "boundary lennard_jones" "boundary monaghan_kajtar" --json "$O/models_mirror.json" > "$O/models_mirror.log" 2>&1
-  want mirror && tail -6 "$O/models_mirror.log"
-  # issue 7: flatness, 1M .. 64M, Verlet with the same settings
-  want sweep && timeout "$(lim 90)" python3 -m gsph bench --backend cuda --scenes dambreak3d --n 1M 4M 16M 64M --steps 20 --warmup 5 \
+  tail -6 "$O/models_mirror.log"
+}
+step_sweep() {   # issue 7: flatness, 1M .. 64M, Verlet with the same settings
+  timeout "$(lim 90)" python3 -m gsph bench --backend cuda --scenes dambreak3d --n 1M 4M 16M 64M --steps 20 --warmup 5 \
     --no-cpu --no-phases --integrator verlet --set 'sph.cell_size="h"' --set sph.cell_skin=0.25 --set time.cfl=0.3 \
     --json "$O/sweep.json" 2>&1 | grep -v -i warn | tail -8
-  # issue 8: the cost of mixed and double precision (Verlet, dp 0.005)
-  want precision && for p in single mixed double; do
+}
+step_precision() {  # issue 8: the cost of mixed and double precision (Verlet, dp 0.005)
+  for p in single mixed double; do
     [ "$(left)" -gt 25 ] || break
     timeout "$(lim 55)" python3 -m gsph bench --backend cuda --scenes dambreak3d --dp 0.005 --steps 100 --warmup 10 \
       --integrator verlet --set "physics.precision=\"$p\"" --no-phases --no-cpu --json "$O/bench_verlet_$p.json" > "$O/bench_$p.log" 2>&1
     tail -2 "$O/bench_$p.log"
+  done
+}
+if [ "$PART" = A ]; then
+  # the image's own MPI (issue 3: CUDA-aware?) before our mpich wheel shadows it
+  { env -u PYTHONPATH /usr/bin/python3 -c "from mpi4py import MPI; print(MPI.Get_library_version())";
+    which ompi_info mpichversion mpirun; ompi_info --parsable --all 2>/dev/null | grep -i "cuda_support"; } > "$O/mpi.txt" 2>&1
+  for st in $DO; do
+    [ "$(left)" -gt 20 ] || { echo "no time left for $st"; continue; }
+    echo "== $st ($(left) s left)"; "step_$st"
   done
 fi
 
