@@ -12,8 +12,19 @@ OUT=${OUT:-out/mpi_overlap}; mkdir -p "$OUT"
 DP=${DP:-0.004}; STEPS=${STEPS:-400}; CELLS=${CELLS:-2h h}; BACKEND=${BACKEND:-cuda}
 export PYTHONUNBUFFERED=1 OMP_WAIT_POLICY=passive
 MPIEXEC=$(command -v mpiexec || command -v mpirun || find /tmp/site -name mpiexec -type f | head -1)
+# The launcher and the library mpi4py loads must be one MPI: on the device image mpi4py's wheel
+# found the system's Open MPI while MPICH's mpiexec (from the wheel) started the ranks, and each
+# process ran the whole case alone (gsph now refuses that). Point mpi4py at the launcher's MPICH.
+LIBMPI_NEXT=$(dirname "$MPIEXEC")/../lib/libmpi.so.12
+if [ -f "$LIBMPI_NEXT" ] && "$MPIEXEC" --version 2>/dev/null | grep -q -i hydra; then
+    export MPI4PY_LIBMPI=$(readlink -f "$LIBMPI_NEXT")
+fi
+if ! "$MPIEXEC" -n 2 python3 -c "from mpi4py import MPI; assert MPI.COMM_WORLD.Get_size() == 2" > "$OUT/mpi_check.log" 2>&1; then
+    echo "mpi_overlap: $MPIEXEC -n 2 does not give mpi4py a world of 2 ranks (see $OUT/mpi_check.log)" | tee -a "$OUT/summary.log"
+    exit 1
+fi
 nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv,noheader 2>/dev/null | tee "$OUT/card.txt"
-echo "mpiexec: $MPIEXEC; dp = $DP, $STEPS steps" | tee -a "$OUT/card.txt"
+echo "mpiexec: $MPIEXEC; mpi4py's MPI: $(python3 -c 'from mpi4py import MPI; print(MPI.Get_library_version().splitlines()[0])'); dp = $DP, $STEPS steps" | tee -a "$OUT/card.txt"
 run() {  # run NAME NRANKS SETTINGS...
     local name=$1 n=$2; shift 2
     local sets=(); for s in "$@"; do sets+=(--set "$s"); done

@@ -99,9 +99,13 @@ def main(argv=None) -> int:
     # a bad case gives its messages once, before any GPU or decomposition work.
     comm = None
     if args.command == "run":
-        from .decomp.comm import world
+        from .decomp.comm import MPILaunchError, world
 
-        comm = world()
+        try:
+            comm = world()
+        except MPILaunchError as err:
+            print(f"gsph: error: {err}", file=sys.stderr)
+            return 2
     case = errors = None
     if comm is None or comm.Get_rank() == 0:
         try:

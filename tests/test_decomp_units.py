@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from gsph.backend import CPU
-from gsph.decomp.comm import device_for_rank, launched_by_mpi, local_rank
+from gsph.decomp.comm import MPILaunchError, check_world_size, device_for_rank, launched_by_mpi, local_rank
 from gsph.decomp.halo import pack, row_bytes, specs_of, unpack
 from gsph.decomp.ops import column_ranges
 from gsph.decomp.slabs import balanced_bounds, imbalance, local_columns, rank_of_column, slab_counts
@@ -41,6 +41,18 @@ def test_local_rank_precedence_and_device():
     assert launched_by_mpi({"PMI_SIZE": "2"}) and launched_by_mpi({"OMPI_COMM_WORLD_SIZE": "4"})
     assert not launched_by_mpi({"SLURM_NTASKS": "4"})      # a batch shell, not a step
     assert launched_by_mpi({"SLURM_NTASKS": "4", "SLURM_STEP_ID": "0"})
+
+
+def test_mismatched_launcher_and_mpi_library_refused():
+    """Open MPI's mpi4py under MPICH's mpiexec (seen on the device image): each of the N
+    processes sees a world of one rank and would run the whole case alone."""
+    lib = "Open MPI v4.1.6, package: Debian OpenMPI\nmore lines"
+    with pytest.raises(MPILaunchError, match=r"one of 2 ranks \(PMI_SIZE=2\) but MPI sees 1 rank.*Open MPI v4.1.6"):
+        check_world_size(1, lib, env={"PMI_SIZE": "2"})
+    check_world_size(2, lib, env={"PMI_SIZE": "2"})                  # agreed
+    check_world_size(1, lib, env={})                                 # no launcher
+    check_world_size(1, lib, env={"SLURM_NTASKS": "4"})              # a batch shell
+    check_world_size(1, lib, env={"PMI_SIZE": "2", "GSPH_MPI": "1"}) # forced on, one rank
 
 
 def test_pack_roundtrip():

@@ -350,3 +350,17 @@ def test_verlet_two_ranks_match_one_rank(case_file, tmp_path):
     assert res["steps"][-1, 4] > 20 and res["steps"][-1, 5] >= 1   # migrations and a rebalance
     ref, _, _ = one_rank(case_file, sets, 300)
     assert_same(ref, res, 1e-10)
+
+
+@needs_mpirun
+def test_launcher_of_another_mpi_is_refused(case_file, tmp_path):
+    """A process started by another MPI's launcher (here: Open MPI's variable, MPICH's mpi4py)
+    sees a world of one rank: gsph stops with the reason before any work, and writes nothing."""
+    out = tmp_path / "out"
+    env = mpi_env()
+    env["OMPI_COMM_WORLD_SIZE"] = "2"
+    proc = subprocess.run([sys.executable, "-m", "gsph", str(case_file), "--backend", "cpu", "--out", str(out)],
+                          cwd=ROOT, env=env, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2, proc.stderr[-2000:]
+    assert "one of 2 ranks (OMPI_COMM_WORLD_SIZE=2) but MPI sees 1 rank" in proc.stderr
+    assert "Nothing was run" in proc.stderr and not out.exists()

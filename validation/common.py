@@ -56,6 +56,10 @@ def machine(backend_description: str) -> str:
 
 
 def git_commit() -> str:
+    """The tree's commit: GSPH_COMMIT where set (a copy of the tree whose .git is stale or
+    absent, as on the device machine), else git's HEAD."""
+    if os.environ.get("GSPH_COMMIT"):
+        return os.environ["GSPH_COMMIT"]
     try:
         return subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], capture_output=True,
                               text=True, timeout=10).stdout.strip() or "unknown"

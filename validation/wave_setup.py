@@ -113,6 +113,12 @@ def report(outputs: list[Path], figdir: Path) -> str:
             ev = np.asarray(m["eta_var"].values[0], float)
             tb = m["time_bnds"].values[0]
             avg = float((tb[1] - tb[0]) / np.timedelta64(1, "s")) if np.issubdtype(tb.dtype, np.datetime64) else float(tb[1] - tb[0])
+        if not (np.isfinite(em).any() and np.isfinite(ev).any()):
+            # stopped (deadline) before the mean's first whole period after 12 s: nothing to compare
+            table.append(f"| {info['label']} | {info['dp']:g} | {info['n_particles']} | {info['t_end']:.3g} | 0 | {info['steps']} | "
+                         f"{info['wall_s']:.0f} | {info['particle_steps']:.3g} | {info['machine']} | "
+                         + " | ".join(["stopped before the mean's start (12 s): no mean"] + [""] * 5) + " |")
+            continue
         a = analyse(x, em, ev, info["dp"])
         table.append(f"| {info['label']} | {info['dp']:g} | {info['n_particles']} | {info['t_end']:.3g} | {avg:.3g} | {info['steps']} | "
                      f"{info['wall_s']:.0f} | {info['particle_steps']:.3g} | {info['machine']} | {a['x_b']:.2f} | {a['H_b']:.4f} | "

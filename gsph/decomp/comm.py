@@ -21,30 +21,59 @@ _RANK_VARS = ("OMPI_COMM_WORLD_RANK", "PMI_RANK", "PMIX_RANK", "SLURM_PROCID")
 LOCAL_RANK_VARS = ("SLURM_LOCALID", "OMPI_COMM_WORLD_LOCAL_RANK", "MPI_LOCALRANKID", "PMI_LOCAL_RANK")
 
 
+class MPILaunchError(RuntimeError):
+    """The launcher started several ranks but MPI does not see them (mismatched MPIs)."""
+
+
+def launcher_size(env=None):
+    """(variable, ranks) of the first launcher variable that says this process is one of
+    several ranks, else None."""
+    env = os.environ if env is None else env
+    for var in _SIZE_VARS:
+        try:
+            n = int(env.get(var, "1"))
+        except ValueError:
+            continue
+        # SLURM_NTASKS alone is also set in a batch shell: only trust it inside a step
+        if n > 1 and not (var == "SLURM_NTASKS" and "SLURM_STEP_ID" not in env):
+            return var, n
+    return None
+
+
 def launched_by_mpi(env=None) -> bool:
     """True when a launcher started this process as one of several ranks (or GSPH_MPI=1)."""
     env = os.environ if env is None else env
     if env.get("GSPH_MPI") in ("0", "1"):
         return env["GSPH_MPI"] == "1"
-    for var in _SIZE_VARS:
-        try:
-            if int(env.get(var, "1")) > 1:
-                # SLURM_NTASKS alone is also set in a batch shell: only trust it inside a step
-                if var == "SLURM_NTASKS" and "SLURM_STEP_ID" not in env:
-                    continue
-                return True
-        except ValueError:
-            pass
-    return False
+    return launcher_size(env) is not None
+
+
+def check_world_size(size: int, library: str, env=None) -> None:
+    """Refuse a run whose launcher started several ranks that each see an MPI of one rank: the
+    launcher (mpiexec, srun's MPI plugin) belongs to another MPI than the library mpi4py loaded,
+    and every process would run the whole case alone, writing the same files."""
+    env = os.environ if env is None else env
+    got = launcher_size(env)
+    if got is None or size > 1 or env.get("GSPH_MPI") == "1":
+        return
+    var, n = got
+    lib = library.strip().splitlines()[0] if library.strip() else "unknown"
+    raise MPILaunchError(
+        f"this process was started as one of {n} ranks ({var}={n}) but MPI sees 1 rank: the launcher "
+        f"belongs to another MPI than the library mpi4py loaded ({lib}). Launch with that MPI's "
+        f"mpiexec/mpirun (or srun --mpi= its plugin), or load the launcher's MPI in mpi4py "
+        f"(MPI4PY_LIBMPI=/path/to/its/libmpi.so). Nothing was run.")
 
 
 def world():
-    """MPI.COMM_WORLD when this is a run of several ranks, else None (one rank, no MPI)."""
+    """MPI.COMM_WORLD when this is a run of several ranks, else None (one rank, no MPI).
+    Raises MPILaunchError when the launcher and mpi4py's MPI disagree on the number of ranks."""
     if not launched_by_mpi():
         return None
     from mpi4py import MPI
 
     comm = MPI.COMM_WORLD
+    check_world_size(comm.Get_size(), MPI.Get_library_version())
     return comm if comm.Get_size() > 1 else None
 
 
