@@ -10,6 +10,8 @@ PART=${PART:-A}
 OUT=${OUT:-out/gpu6}; mkdir -p "$OUT/$PART"
 O="$OUT/$PART"
 export PYTHONUNBUFFERED=1 OMP_WAIT_POLICY=passive
+# the tree's commit for run.json (the device copy's git can be stale): echo HASH > COMMIT first
+[ -f COMMIT ] && export GSPH_COMMIT=$(cat COMMIT)
 START=$(date +%s); END=$(( START + ${TOTAL_S:-550} ))
 left() { echo $(( END - $(date +%s) )); }
 lim() { local l; l=$(left); [ "$l" -gt "$1" ] && echo "$1" || echo "$(( l > 5 ? l : 5 ))"; }  # lim CAP

@@ -28,6 +28,7 @@ H_RMS_TARGET = 0.05
 ONSET_TARGET = 0.02
 PEAK_TARGET = 0.25
 PEAK_WINDOW = (0.3, 0.6)
+IMPACT_WINDOW = 0.03   # s after the onset: the impact's mean load and its ringing (explaining rows)
 
 
 SENSOR_RATE = 1000.0  # Hz: the experiment's samples (the data file: ~1 ms apart, 0-7.39 s)
@@ -117,6 +118,17 @@ def metrics(t_h, H, t_p, P, data, phi=None):
     rel = (p_peak_sim - p_peak_exp) / p_peak_exp
     out[f"P1 peak in {PEAK_WINDOW[0]}-{PEAK_WINDOW[1]} s, Pa"] = (p_peak_sim, p_peak_exp, rel, PEAK_TARGET,
                                                                  abs(rel) <= PEAK_TARGET)
+    # the impact's mean load and its ringing: the mean and the standard deviation of each series
+    # over the IMPACT_WINDOW s after its own onset
+    for name, (tt, pp, on) in {"gsph": (ts, ps, on_sim), "experiment": (data["t"], data["P1"], on_exp)}.items():
+        m = (np.asarray(tt) >= on) & (np.asarray(tt) < on + IMPACT_WINDOW) & np.isfinite(pp)
+        out.setdefault("mean", {})[name] = float(np.mean(np.asarray(pp)[m])) if m.any() else float("nan")
+        out.setdefault("std", {})[name] = float(np.std(np.asarray(pp)[m])) if m.any() else float("nan")
+    mean, std = out.pop("mean"), out.pop("std")
+    w = f"{1000 * IMPACT_WINDOW:.0f} ms after each series' onset"
+    out[f"P1 mean over the {w}, Pa"] = (mean["gsph"], mean["experiment"],
+                                        (mean["gsph"] - mean["experiment"]) / mean["experiment"], None, None)
+    out[f"P1 standard deviation over the {w} (the ringing), Pa"] = (std["gsph"], std["experiment"], None, None, None)
     # why: the first fluid in P1's kernel (the earliest any onset definition could put it), and
     # the clocks' offset from the draining reservoir
     if phi is not None:
@@ -191,7 +203,12 @@ def report(outputs: list[Path], figdir: Path) -> str:
              "tongue: the first fluid in its kernel is already 22 ms after the measured onset, so the onset lag is the "
              "tongue's arrival, not the onset definition. The tongue is one or two particles thick at that dp; the "
              "runs to 1 s at dp = 0.008 and with free-slip walls (validation/gpu_session4.sh) test resolution and bed "
-             "friction.", ""]
+             "friction. The peak is not aliasing: the run to 1 s with the 1 ms averaged probes (H200, commit 03b7305) "
+             "peaks at 76 kPa as the instantaneous one did (78 kPa), and its averages ring (+76, +30, -33, +34, +21, "
+             "-25 kPa, 1 ms apart, after the impact at 0.423 s): an acoustic oscillation of the weakly compressible "
+             "water with a period of 2-3 ms and an amplitude of the order of rho c0 u, which the experiment's sensor "
+             "does not show (a smooth rise to a 10 kPa plateau). The rows 'P1 mean' and 'P1 standard deviation' over "
+             "the first 30 ms after each series' onset separate the impact's mean load from that ringing.", ""]
     table = ["| run | dp (m) | particles | simulated (s) | steps | wall (s) | particle-steps | machine | metric | gsph | experiment | error | target | |",
              "|" + "---|" * 14]
     # the 0-6 s plots: the finest run that covers (nearly) the whole 6 s, else the finest
@@ -208,6 +225,8 @@ def report(outputs: list[Path], figdir: Path) -> str:
                 cells = f"{val:+.4f} | - | - | -"
             elif name.endswith(", s"):
                 cells = f"{val:.4f} | {ref:.4f} | {err:+.4f} s | " + (f"+-{tgt} s" if target is not None else "-")
+            elif target is None:   # the impact's mean and ringing (Pa, no target)
+                cells = f"{val:.0f} | {ref:.0f} | " + ("-" if err is None else f"{100 * err:+.1f} %") + " | -"
             else:
                 cells = f"{val:.0f} | {ref:.0f} | {100 * err:+.1f} % | +-{100 * target:.0f} %"
             verdict = "" if ok is None else ("pass" if ok else "FAIL")
