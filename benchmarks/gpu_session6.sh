@@ -4,6 +4,7 @@
 #   PART=A bash benchmarks/gpu_session6.sh   # issues 4, 7 (and 8's precision cost): timings, card alone
 #   PART=B bash benchmarks/gpu_session6.sh   # issues 8, 9: accuracy sweeps + validation runs sharing the card
 #   PART=C bash benchmarks/gpu_session6.sh   # issues 3, 7: MPI overlap on one card, phases of the reference scene
+#   DO="tests mpi tts" bash benchmarks/gpu_session6.sh   # any steps, in this order (step_* below)
 # Every part writes under $OUT (default out/gpu6) and ends with one tarball gpu6_$PART.tar.gz.
 set -u
 PART=${PART:-A}
@@ -16,10 +17,15 @@ START=$(date +%s); END=$(( START + ${TOTAL_S:-550} ))
 left() { echo $(( END - $(date +%s) )); }
 lim() { local l; l=$(left); [ "$l" -gt "$1" ] && echo "$1" || echo "$(( l > 5 ? l : 5 ))"; }  # lim CAP
 { date -u; nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv,noheader; cat COMMIT 2>/dev/null; } | tee "$O/card.txt"
-DO=${DO:-tests tts mirror sweep precision}
+case "$PART" in   # each part a list of steps (below); DO picks others, in its order
+  A) DO=${DO:-tests tts mirror sweep precision} ;;
+  B) DO=${DO:-shared} ;;
+  C) DO=${DO:-phases mpi} ;;
+  *) DO=${DO:-$PART} ;;
+esac
 TTS="python3 benchmarks/time_to_solution.py --dp 0.004 --backend cuda --integrator verlet --set sph.cell_size=\"h\" --set sph.cell_skin=0.25 --set time.cfl=0.3"
 
-# part A's steps, each a function; DO names them in the order they run (a shorter call when
+# The steps, each a function; DO names them in the order they run (a shorter call when
 # machines are scarce). Without the tests in DO the launches stay numba's (unless set).
 step_tests() {   # real-GPU correctness: CUDA against CPU, forces.nc's sums, prepared launches against numba's
   GSPH_TEST_GPU=1 timeout "$(lim 170)" python3 -m pytest -q -rf tests/test_gpu.py tests/test_gpu_launch.py > "$O/gpu_tests.log" 2>&1
@@ -50,21 +56,11 @@ step_precision() {  # issue 8: the cost of mixed and double precision (Verlet, d
     tail -2 "$O/bench_$p.log"
   done
 }
-if [ "$PART" = A ]; then
-  # the image's own MPI (issue 3: CUDA-aware?) before our mpich wheel shadows it
-  { env -u PYTHONPATH /usr/bin/python3 -c "from mpi4py import MPI; print(MPI.Get_library_version())";
-    which ompi_info mpichversion mpirun; ompi_info --parsable --all 2>/dev/null | grep -i "cuda_support"; } > "$O/mpi.txt" 2>&1
-  for st in $DO; do
-    [ "$(left)" -gt 20 ] || { echo "no time left for $st"; continue; }
-    echo "== $st ($(left) s left)"; "step_$st"
-  done
-fi
-
-if [ "$PART" = B ]; then
-  budget=$(( $(left) - 30 ))
+step_shared() {  # issues 8, 9: the GPU rows of docs/accuracy.md and validation/gpu_session4.sh, sharing the card
+  local budget=$(( $(left) - 30 ))
   ( OUT="$O/val" BUDGET=$budget bash validation/gpu_session4.sh > "$O/val.log" 2>&1 ) &
-  S="python3 -m gsph sweep --in-process --backend cuda"
-  DB="cases/dambreak2d.toml --set time.t_end=0.23 --set output.particles.dt=0.01"
+  local S="python3 -m gsph sweep --in-process --backend cuda"
+  local DB="cases/dambreak2d.toml --set time.t_end=0.23 --set output.particles.dt=0.01"
   mkdir -p "$O/acc"
   ( timeout $budget $S $DB --vary sph.dp=0.0073,0.00365,0.001825,0.0009125 --vary physics.precision=single,double --out "$O/acc/dambreak2d_dp_gpu" > "$O/acc/db_dp.log" 2>&1 ) &
   ( timeout $budget $S $DB --set sph.dp=0.001825 --vary physics.diffusion=none,molteni,ferrari,fourtakas --out "$O/acc/dambreak2d_diffusion_gpu" > "$O/acc/db_diff.log" 2>&1 ) &
@@ -72,14 +68,22 @@ if [ "$PART" = B ]; then
   ( timeout $budget $S cases/wavemaker2d.toml --vary sph.dp=0.03,0.015,0.0075 --out "$O/acc/wavemaker2d_dp_gpu" > "$O/acc/wm.log" 2>&1 ) &
   wait
   tail -12 "$O/val.log"; for f in "$O"/acc/*.log; do echo "== $f"; grep -v -i warn "$f" | tail -3; done
-fi
-
-if [ "$PART" = C ]; then
-  # issue 7: every pass timed on the first 0.4 s of the reference scene
+}
+step_phases() {  # issue 7: every pass timed on the first 0.4 s of the reference scene
   timeout "$(lim 60)" $TTS --t-end 0.4 --phases --json "$O/tts_04_phases.json" 2>&1 | grep -v -i warn | tail -3
-  # issue 3: the halo refresh overlapped with the force pass, 2 ranks on one card (cells of 2h)
+}
+step_mpi() {     # issue 3: halo and migration share, overlap off/on, 2 ranks on one card (cells of 2h)
   OUT="$O/mpi" STEPS=${STEPS:-200} CELLS="2h" RUN_TIMEOUT=$(( ($(left) - 20) / 3 )) bash benchmarks/mpi_overlap.sh 2>&1 | tail -8
-fi
+}
+
+# the image's own MPI (issue 3: CUDA-aware?) before our mpich wheel shadows it
+{ env -u PYTHONPATH /usr/bin/python3 -c "from mpi4py import MPI; print(MPI.Get_library_version())";
+  which ompi_info mpichversion mpirun; ompi_info --parsable --all 2>/dev/null | grep -i "cuda_support"; } > "$O/mpi.txt" 2>&1
+for st in $DO; do
+  [ "$(left)" -gt 20 ] || { echo "no time left for $st"; continue; }
+  declare -F "step_$st" > /dev/null || { echo "unknown step $st (allowed: $(declare -F | sed -n 's/.*step_//p' | tr '\n' ' '))"; continue; }
+  echo "== $st ($(left) s left)"; "step_$st"
+done
 
 rm -rf "$O"/*/*/particles "$O"/*/*/*/particles "$O"/*/*/checkpoint "$O"/*/*/*/checkpoint "$O"/mpi/*/particles "$O"/mpi/*/checkpoint
 T=$(mktemp -d); tar czf "$T/gpu6_$PART.tar.gz" --exclude particles --exclude checkpoint --exclude '*.nc.part' -C "$O" . \
