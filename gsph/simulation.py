@@ -551,6 +551,18 @@ class Simulation:
         st.dt_sum += dt
         return dt
 
+    def step_with_callbacks(self) -> tuple[float, float]:
+        """One time step between the callbacks' before_step and after_step (as the time loop
+        takes it); returns (dt, wall seconds of the after_step callbacks: the output's)."""
+        for cb in self.callbacks:
+            if hasattr(cb, "before_step"):
+                cb.before_step(self)
+        dt = self.advance()
+        t_out = time.perf_counter()
+        for cb in self.callbacks:
+            cb.after_step(self)
+        return dt, time.perf_counter() - t_out
+
     def run(self, progress: bool = True, signals: bool = False) -> RunStats:
         """The time loop. signals=True: SIGINT/SIGTERM/SIGUSR1 stop it cleanly after the current
         step with a checkpoint (gsph.io.control); `stop_reason` then names the cause."""
@@ -589,14 +601,8 @@ class Simulation:
             t_end = c.time.t_end
             wall0 = time.perf_counter()
             while self.t < t_end * (1 - 1e-12) and (max_steps is None or self.step < max_steps):
-                for cb in self.callbacks:
-                    if hasattr(cb, "before_step"):
-                        cb.before_step(self)
-                dt = self.advance()
-                t_out = time.perf_counter()
-                for cb in self.callbacks:
-                    cb.after_step(self)
-                ctl.timers["output"] += time.perf_counter() - t_out
+                dt, wall_out = self.step_with_callbacks()
+                ctl.timers["output"] += wall_out
                 ctl.report_progress(dt)
                 self.stop_reason = ctl.after_step()
                 if self.stop_reason is not None:

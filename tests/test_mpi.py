@@ -72,12 +72,7 @@ def one_rank(case_path, overrides, steps):
     rows = []
     for _ in range(steps + 1):
         if rows:
-            for cb in sim.callbacks:
-                if hasattr(cb, "before_step"):
-                    cb.before_step(sim)
-            sim.advance()
-            for cb in sim.callbacks:
-                cb.after_step(sim)
+            sim.step_with_callbacks()
         s = sim.host_state()
         rows.append([sim.step, s.n, float(s.posm[:, 3].astype(np.float64).sum())])
     return s.sorted_by_id(), np.array(rows), sim.t

@@ -47,17 +47,25 @@ y = 0.05
 """
 
 
-@needs_mpirun
-def test_gauges_and_probes_two_ranks_equal_one_rank(tmp_path):
-    results = {}
+def _one_and_two_ranks(tmp_path, text, read):
+    """`gsph` on the case text (output.dir = "OUT") under mpirun -n 1 and -n 2: read(out dir) of each."""
+    results = []
     for n in (1, 2):
         out = tmp_path / f"r{n}"
         case = tmp_path / f"case{n}.toml"
-        case.write_text(CASE.replace("OUT", str(out)))
+        case.write_text(text.replace("OUT", str(out)))
         mpirun(n, "-m", "gsph", case, "--backend", "cpu", "--quiet", timeout=400)
+        results.append(read(out))
+    return results
+
+
+@needs_mpirun
+def test_gauges_and_probes_two_ranks_equal_one_rank(tmp_path):
+    def read(out):
         with xr.open_dataset(out / "gauges.nc") as g, xr.open_dataset(out / "probes.nc") as p:
-            results[n] = (g.eta.values.copy(), p.p.values.copy(), p.u.values.copy())
-    (e1, p1, u1), (e2, p2, u2) = results[1], results[2]
+            return g.eta.values.copy(), p.p.values.copy(), p.u.values.copy()
+
+    (e1, p1, u1), (e2, p2, u2) = _one_and_two_ranks(tmp_path, CASE, read)
     assert e1.shape == e2.shape and e1.shape[0] >= 8
     assert np.isfinite(e1).all()
     # the surge has reached the second gauge's slab and the column is falling at the first
@@ -82,14 +90,11 @@ def test_forces_of_a_body_across_the_slab_face_two_ranks_equal_one_rank(tmp_path
 dir = "OUT"
 particles = { dt = 0 }
 forces = { dt = 0.005, bodies = ["box"] }""").replace("[sph]", "[decomp]\nbalance_every = 0\n[sph]\nreuse_cells = false")
-    res = {}
-    for n in (1, 2):
-        out = tmp_path / f"r{n}"
-        case = tmp_path / f"case{n}.toml"
-        case.write_text(text.replace("OUT", str(out)))
-        mpirun(n, "-m", "gsph", case, "--backend", "cpu", "--quiet", timeout=400)
+    def read(out):
         with xr.open_dataset(out / "forces.nc") as ds:
-            res[n] = np.stack([ds["fx"].values[:, 0], ds["fy"].values[:, 0]])
+            return np.stack([ds["fx"].values[:, 0], ds["fy"].values[:, 0]])
+
+    res = dict(zip((1, 2), _one_and_two_ranks(tmp_path, text, read)))
     assert res[1].shape == res[2].shape and res[1].shape[1] >= 8
     assert np.isfinite(res[1]).all() and np.abs(res[1][1]).max() > 10.0   # the water on the box
     np.testing.assert_allclose(res[2], res[1], rtol=1e-9, atol=1e-9)

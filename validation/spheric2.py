@@ -96,6 +96,13 @@ def sensor_series(t_p, p):
     return np.asarray(t_p, float), np.where(np.isnan(p), 0.0, np.asarray(p, float))
 
 
+def impact_stats(t, p, onset):
+    """(mean, standard deviation) of the pressure p(t) over the IMPACT_WINDOW s from onset."""
+    t, p = np.asarray(t, float), np.asarray(p, float)
+    sel = p[(t >= onset) & (t < onset + IMPACT_WINDOW) & np.isfinite(p)]
+    return (float(sel.mean()), float(sel.std())) if sel.size else (float("nan"), float("nan"))
+
+
 def metrics(t_h, H, t_p, P, data, phi=None):
     """The test's metrics: dict name -> (gsph, experiment or target, error, target, pass).
     Onset: the same definition on both series (first rise through 10 % of the measured peak, a
@@ -118,17 +125,11 @@ def metrics(t_h, H, t_p, P, data, phi=None):
     rel = (p_peak_sim - p_peak_exp) / p_peak_exp
     out[f"P1 peak in {PEAK_WINDOW[0]}-{PEAK_WINDOW[1]} s, Pa"] = (p_peak_sim, p_peak_exp, rel, PEAK_TARGET,
                                                                  abs(rel) <= PEAK_TARGET)
-    # the impact's mean load and its ringing: the mean and the standard deviation of each series
-    # over the IMPACT_WINDOW s after its own onset
-    for name, (tt, pp, on) in {"gsph": (ts, ps, on_sim), "experiment": (data["t"], data["P1"], on_exp)}.items():
-        m = (np.asarray(tt) >= on) & (np.asarray(tt) < on + IMPACT_WINDOW) & np.isfinite(pp)
-        out.setdefault("mean", {})[name] = float(np.mean(np.asarray(pp)[m])) if m.any() else float("nan")
-        out.setdefault("std", {})[name] = float(np.std(np.asarray(pp)[m])) if m.any() else float("nan")
-    mean, std = out.pop("mean"), out.pop("std")
+    # the impact's mean load and its ringing: each series over the IMPACT_WINDOW s after its own onset
+    (m_sim, s_sim), (m_exp, s_exp) = impact_stats(ts, ps, on_sim), impact_stats(data["t"], data["P1"], on_exp)
     w = f"{1000 * IMPACT_WINDOW:.0f} ms after each series' onset"
-    out[f"P1 mean over the {w}, Pa"] = (mean["gsph"], mean["experiment"],
-                                        (mean["gsph"] - mean["experiment"]) / mean["experiment"], None, None)
-    out[f"P1 standard deviation over the {w} (the ringing), Pa"] = (std["gsph"], std["experiment"], None, None, None)
+    out[f"P1 mean over the {w}, Pa"] = (m_sim, m_exp, (m_sim - m_exp) / m_exp, None, None)
+    out[f"P1 standard deviation over the {w} (the ringing), Pa"] = (s_sim, s_exp, None, None, None)
     # why: the first fluid in P1's kernel (the earliest any onset definition could put it), and
     # the clocks' offset from the draining reservoir
     if phi is not None:

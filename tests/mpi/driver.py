@@ -64,12 +64,7 @@ def run_steps(args):
         cb.start(sim)
     record()
     for _ in range(args.steps):
-        for cb in sim.callbacks:
-            if hasattr(cb, "before_step"):
-                cb.before_step(sim)
-        sim.advance()
-        for cb in sim.callbacks:
-            cb.after_step(sim)
+        sim.step_with_callbacks()
         record()
         if sim.step in args.save_at:
             save(str(args.out).replace(".npz", f"_{sim.step}.npz"))
