@@ -113,6 +113,7 @@ class SPH(_Model):
 class Time(_Model):
     t_end: PositiveFloat = Field(description="Physical end time, s.")
     cfl: Annotated[float, Field(gt=0, le=4)] = Field(0.25, description="Factor on the acoustic and force time-step limits (the viscous limit 0.125 h^2 / nu of the laminar models carries its own factor). 0.25 is safe; 0.5 was stable on the 2D dam break; past about 1 the run goes unstable and stops with a diagnosis naming the limit (docs/stability.md).")
+    acoustic_limit: Literal["c0_plus_vmax", "c0"] = Field("c0_plus_vmax", description="The acoustic time-step limit. c0_plus_vmax: cfl h / (c0 + |v|max) (Monaghan's signal speed: the sound carried by the fastest particle); c0: cfl h / c0 (GPUSPH's limit: the sound speed alone, |v|max ignored), about |v|max / c0 fewer steps where that limit sets dt (14% on the 3D dam break at c0 = 20 m/s; cost and accuracy in benchmarks/RESULTS.md).")
     integrator: Literal["predictor_corrector", "symplectic", "verlet"] = Field(
         "predictor_corrector",
         description="predictor_corrector: GPUSPH's two-pass midpoint scheme; symplectic: DualSPHysics' symplectic scheme (two passes, density by a rational update); verlet: DualSPHysics' Verlet scheme (one force pass a step, a first-order step every verlet_euler_every steps).")

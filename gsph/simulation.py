@@ -41,7 +41,7 @@ PROBLEM_SPEED = 9  # (host-side problem code of that stop; the device codes are 
 
 # What each time-step limit is, for the diagnosis of a failed step
 LIMIT_NAMES = {"force": "CFL force limit cfl sqrt(h / |a|max)",
-               "acoustic": "CFL acoustic limit cfl h / (c0 + |v|max)",
+               "acoustic": "CFL acoustic limit cfl h / (c0 + |v|max) (h / c0 with time.acoustic_limit = \"c0\")",
                "viscous": "viscous limit 0.125 h^2 / nu",
                "skin": "cell-skin limit (no particle leaves its cell's skin before the next sort)",
                "dt_max": "time.dt_max"}
@@ -341,11 +341,12 @@ class Simulation:
         return self.comm.allreduce(value, op=mpi_op)
 
     def time_step(self, a2: float, v2: float) -> float:
-        """dt = CFL min(sqrt(h/|a|max), h/(c0 + |v|max)), within dt_max and the cell skin."""
+        """dt = CFL min(sqrt(h/|a|max), h/(c0 + |v|max) or h/c0 (time.acoustic_limit)), within dt_max and the cell skin."""
         cfl = self.case.time.cfl
         amax, vmax = math.sqrt(a2), math.sqrt(v2)
+        signal = self.c0 + vmax if self.case.time.acoustic_limit == "c0_plus_vmax" else self.c0
         limits = {"force": cfl * math.sqrt(self.h / amax) if amax > 0 else math.inf,
-                  "acoustic": cfl * self.h / (self.c0 + vmax)}
+                  "acoustic": cfl * self.h / signal}
         if self.case.time.dt_max is not None:
             limits["dt_max"] = self.case.time.dt_max
         if self.phys.laminar:

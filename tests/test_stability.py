@@ -250,6 +250,28 @@ def test_dambreak_stable_at_twice_the_default_cfl(cfl):
     assert np.isfinite(host.velr).all() and sim.stats.lost == 0 and sim.stats.mach_max < 0.3
 
 
+def test_acoustic_limit_of_the_sound_speed_alone_is_stable_with_fewer_steps():
+    """time.acoustic_limit = "c0" (GPUSPH's h / c0, |v|max left out of the signal speed): the same
+    dam break stays stable in fewer steps, each acoustic-limited dt exactly cfl h / c0, and its
+    surge front stays within a particle spacing of the default c0 + |v|max run."""
+    runs = {}
+    for limit in ("c0_plus_vmax", "c0"):
+        sim, _ = _run(dambreak(t_end=0.2, time={"acoustic_limit": limit}))  # before the far wall
+        host = sim.host_state()
+        assert np.isfinite(host.velr).all() and sim.stats.lost == 0 and sim.stats.mach_max < 0.3
+        fluid = host.kind == 0
+        runs[limit] = (sim.step, float(host.posm[fluid, 0].max()), sim)
+    (n_ref, front_ref, ref), (n_c0, front_c0, sim) = runs["c0_plus_vmax"], runs["c0"]
+    assert n_c0 < n_ref, (n_c0, n_ref)
+    assert abs(front_c0 - front_ref) < sim.case.sph.dp, (front_c0, front_ref)
+    print(f"steps {n_ref} -> {n_c0}, front {front_ref:.4f} -> {front_c0:.4f} m")
+    # the limit itself, at |v|max = 4 m/s with the force and skin limits out of the way
+    for s, signal in ((ref, ref.c0 + 4.0), (sim, sim.c0)):
+        s.skin, s.t = 0.0, 0.0
+        assert s.time_step(1e-12, 16.0) == pytest.approx(s.case.time.cfl * s.h / signal, rel=1e-12)
+        assert s.last_limit[0] == "acoustic"
+
+
 def test_beyond_the_stable_time_step_stops_with_diagnosis(tmp_path):
     """cfl = 2 with a full cell skin (so the skin limit does not hold dt back): the run stops,
     names the limit that set dt and the particle, keeps the last good state, and writes no NaN."""
