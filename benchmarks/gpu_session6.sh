@@ -36,10 +36,10 @@ step_tests() {   # real-GPU correctness: CUDA against CPU, forces.nc's sums, pre
   echo "launches from here: ${GSPH_CUDA_LAUNCH:-numba}" | tee -a "$O/card.txt"
 }
 step_tts() {     # issue 7: the whole first second of the reference scene (2.67 M particles), front and obstacle force
-  timeout "$(lim 85)" $TTS --t-end 1.0 --json "$O/tts_1s.json" 2>&1 | grep -v -i warn | tail -3
+  timeout "$(lim ${TTS_CAP:-85})" $TTS --t-end 1.0 --json "$O/tts_1s.json" 2>&1 | grep -v -i warn | tail -3
 }
 step_tts_c0() {  # issue 7: the same second with GPUSPH's acoustic limit cfl h / c0 (time.acoustic_limit = "c0")
-  timeout "$(lim 85)" $TTS --set time.acoustic_limit=\"c0\" --t-end 1.0 --json "$O/tts_1s_c0.json" 2>&1 | grep -v -i warn | tail -3
+  timeout "$(lim ${TTS_CAP:-85})" $TTS --set time.acoustic_limit=\"c0\" --t-end 1.0 --json "$O/tts_1s_c0.json" 2>&1 | grep -v -i warn | tail -3
 }
 step_mirror() {  # issue 4: the wall mirror's cost (Lennard-Jones, Monaghan-Kajtar), baseline runs between
   timeout "$(lim 140)" python3 benchmarks/bench_models.py --dp 0.005 --steps 150 \
