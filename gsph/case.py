@@ -283,7 +283,7 @@ class Decomp(_Model):
     balance_every: Annotated[int, Field(ge=0)] = Field(20, description="MPI runs: steps between load-balance checks of the slabs along x (0: the initial slabs stay).")
     max_imbalance: Annotated[float, Field(gt=0, le=10)] = Field(0.1, description="MPI runs: move the slab bounds when max/mean particles per rank exceeds 1 + this.")
     capacity_factor: Annotated[float, Field(ge=1, le=10)] = Field(1.5, description="MPI runs: particle buffers hold this times the particles a rank has (they grow when full, particles are never dropped).")
-    cuda_aware: bool = Field(False, description="MPI runs on GPUs: pass device buffers to MPI (needs a CUDA-aware MPI); false: stage halos through the host.")
+    cuda_aware: bool = Field(False, description="MPI runs on GPUs: the halo refreshes before each force pass hand the packed device buffers to MPI (needs a CUDA-aware MPI); the migration and the halo rebuild at a sort stay staged through the host. false: every halo message staged through the host.")
     overlap: bool = Field(False, description="MPI runs: the force pass of a halo refresh (the predictor-corrector's second pass) runs first for the particles whose search reaches no halo column, while the host-staged refresh is under way (on the GPU the kernel runs meanwhile), then for the rest; the same numbers as without. Not with mDBC, SPS or decomp.cuda_aware (their passes run whole).")
 
 

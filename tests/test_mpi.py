@@ -272,6 +272,16 @@ def test_cuda_simulator_two_ranks_match_one_rank(tmp_path):
 
 
 @needs_mpirun
+def test_cuda_simulator_cuda_aware_halos_match_one_rank(tmp_path):
+    """decomp.cuda_aware: the halo refreshes hand the packed device buffers to MPI (the
+    simulator's device arrays stand for the card's; a CUDA-aware MPI is needed on a GPU)."""
+    res, ref, case = simulator_two_ranks_and_one(tmp_path, TINY + "\n[decomp]\ncuda_aware = true\n")
+    sent, skipped, overlapped, device = res["refreshes"]
+    assert device == sent > 0, res["refreshes"]       # every refresh took the device path
+    assert_same(ref, res, 1e-4 * case.sph.dp)
+
+
+@needs_mpirun
 def test_cuda_simulator_periodic_ring_matches_one_rank(tmp_path):
     """The periodic ring on the CUDA path (slab flag and ghost columns read by the device cell
     and neighbour kernels), numba's simulator, single precision."""

@@ -122,7 +122,7 @@ def _overlap_pair(tmp_path, text, steps, sets, backend="cpu", ranks=2):
 def _assert_identical(off, on):
     for k in ("posm", "velr", "pid", "t", "steps"):
         assert np.array_equal(off[k], on[k]), f"{k} differs with decomp.overlap"
-    sent, skipped, overlapped = on["refreshes"]
+    sent, skipped, overlapped, _ = on["refreshes"]
     assert overlapped > 0 and sent == 0, on["refreshes"]        # every second pass split
     assert skipped == overlapped                                 # the first pass after a sort needs none
     assert off["refreshes"][2] == 0 and off["refreshes"][0] == overlapped

@@ -71,7 +71,7 @@ class Decomposition:
         self.reach = int(sim.phys.cell_reach)
         self.rows = None      # after a sort with overlap: (interior idx, m, the rest idx, m)
         self.fresh = None     # after a sort: the state arrays whose halo copies are current
-        self.refreshes = {"sent": 0, "skipped": 0, "overlapped": 0}
+        self.refreshes = {"sent": 0, "skipped": 0, "overlapped": 0, "device": 0}
         # halo columns per face (gsph.decomp.halo.halo_width); every slab is at least this wide
         self.width = halo_width(sim)
         # the global grid; periodic along x: with `width` ghost columns at either end, where the

@@ -347,6 +347,7 @@ class Halo:
         """CUDA-aware MPI: the packed device buffers go to MPI as they are (one per field)."""
         dec = self.dec
         ops, comm, be = dec.ops, dec.comm, dec.backend
+        dec.refreshes["device"] += 1
         reqs, recv, keep = [], {}, []
         for face in self.faces():
             idx, m = self.recv_idx[face]

@@ -55,7 +55,7 @@ def run_steps(args):
                  kind=s.kind, t=sim.t, steps=np.array(rows), bounds=(d.bounds if d else [0]),
                  # rank 0's halo refreshes: sent whole, skipped (right after a sort), split
                  # around the force pass (decomp.overlap), and its last split (interior, rest)
-                 refreshes=[d.refreshes[k] for k in ("sent", "skipped", "overlapped")] if d else [0, 0, 0],
+                 refreshes=[d.refreshes[k] for k in ("sent", "skipped", "overlapped", "device")] if d else [0, 0, 0, 0],
                  split=[d.rows[1], d.rows[3]] if d and d.rows else [0, 0])
 
     sim.integrator.start(sim)
