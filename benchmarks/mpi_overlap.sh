@@ -11,18 +11,33 @@ set -u
 OUT=${OUT:-out/mpi_overlap}; mkdir -p "$OUT"
 DP=${DP:-0.004}; STEPS=${STEPS:-400}; CELLS=${CELLS:-2h h}; BACKEND=${BACKEND:-cuda}
 export PYTHONUNBUFFERED=1 OMP_WAIT_POLICY=passive
-MPIEXEC=$(command -v mpiexec || command -v mpirun || find /tmp/site -name mpiexec -type f | head -1)
 # The launcher and the library mpi4py loads must be one MPI: on the device image mpi4py's wheel
 # found the system's Open MPI while MPICH's mpiexec (from the wheel) started the ranks, and each
-# process ran the whole case alone (gsph now refuses that). Point mpi4py at the launcher's MPICH.
-LIBMPI_NEXT=$(dirname "$MPIEXEC")/../lib/libmpi.so.12
-if [ -f "$LIBMPI_NEXT" ] && "$MPIEXEC" --version 2>/dev/null | grep -q -i hydra; then
-    export MPI4PY_LIBMPI=$(readlink -f "$LIBMPI_NEXT")
-fi
-if ! "$MPIEXEC" -n 2 python3 -c "from mpi4py import MPI; assert MPI.COMM_WORLD.Get_size() == 2" > "$OUT/mpi_check.log" 2>&1; then
-    echo "mpi_overlap: $MPIEXEC -n 2 does not give mpi4py a world of 2 ranks (see $OUT/mpi_check.log)" | tee -a "$OUT/summary.log"
-    exit 1
-fi
+# process ran the whole case alone (gsph now refuses that). Try, in order, until `-n 2` gives
+# mpi4py a world of 2 ranks: the MPICH wheel's hydra with mpi4py pointed at its libmpi; the same
+# with libfabric's TCP/shm providers; the system's mpirun (Open MPI, root allowed) with the MPI
+# mpi4py finds by itself. Every attempt's log goes to $OUT/mpi_check.log.
+WHEEL_MPIEXEC=$(command -v mpiexec || find /tmp/site -name mpiexec -type f | head -1)
+SYS_MPIRUN=$(PATH=$(echo "$PATH" | tr ':' '\n' | grep -v '^/tmp/site' | paste -sd:) command -v mpirun || true)
+: > "$OUT/mpi_check.log"
+MPIEXEC=""
+try_launcher() {  # try_launcher NAME LAUNCHER [VAR=VALUE ...]: exports the vars if it works
+    local name=$1 launcher=$2; shift 2
+    [ -n "$launcher" ] || return 1
+    echo "== $name: $launcher $*" >> "$OUT/mpi_check.log"
+    if env "$@" timeout 60 "$launcher" -n 2 python3 -c "from mpi4py import MPI; assert MPI.COMM_WORLD.Get_size() == 2, MPI.Get_library_version()[:80]" >> "$OUT/mpi_check.log" 2>&1; then
+        for kv in "$@"; do export "$kv"; done
+        MPIEXEC=$launcher; echo "launcher: $name" | tee -a "$OUT/mpi_check.log"; return 0
+    fi
+    return 1
+}
+LIBMPI_NEXT=$(readlink -f "$(dirname "${WHEEL_MPIEXEC:-/x}")/../lib/libmpi.so.12" 2>/dev/null)
+[ -f "$LIBMPI_NEXT" ] || LIBMPI_NEXT=$(find /tmp/site -name 'libmpi.so.12' | head -1)
+try_launcher "mpich wheel" "$WHEEL_MPIEXEC" MPI4PY_LIBMPI="$LIBMPI_NEXT" \
+ || try_launcher "mpich wheel, tcp" "$WHEEL_MPIEXEC" MPI4PY_LIBMPI="$LIBMPI_NEXT" FI_PROVIDER=tcp MPIR_CVAR_CH4_NETMOD=ofi \
+ || try_launcher "system mpirun" "$SYS_MPIRUN" OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1 \
+ || { echo "mpi_overlap: no launcher gave mpi4py a world of 2 ranks:"; tail -40 "$OUT/mpi_check.log"; } | tee -a "$OUT/summary.log"
+[ -n "$MPIEXEC" ] || exit 1
 nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv,noheader 2>/dev/null | tee "$OUT/card.txt"
 echo "mpiexec: $MPIEXEC; mpi4py's MPI: $(python3 -c 'from mpi4py import MPI; print(MPI.Get_library_version().splitlines()[0])'); dp = $DP, $STEPS steps" | tee -a "$OUT/card.txt"
 run() {  # run NAME NRANKS SETTINGS...
