@@ -5,7 +5,8 @@
 #   PART=B bash benchmarks/gpu_session6.sh   # issues 8, 9: accuracy sweeps + validation runs sharing the card
 #   PART=C bash benchmarks/gpu_session6.sh   # issues 3, 7: MPI overlap on one card, phases of the reference scene
 #   DO="tests mpi tts" bash benchmarks/gpu_session6.sh   # any steps, in this order (step_* below)
-# Every part writes under $OUT (default out/gpu6) and ends with one tarball gpu6_$PART.tar.gz.
+# Every part writes under $OUT (default out/gpu6) and ends with one tarball gpu6_$PART.tar.gz, cut in
+# 15 MiB parts (the device returns files of 16 MiB at most). Carry .whl and .data (cp -r ../shared/data .data).
 set -u
 PART=${PART:-A}
 OUT=${OUT:-out/gpu6}; mkdir -p "$OUT/$PART"
@@ -13,6 +14,8 @@ O="$OUT/$PART"
 export PYTHONUNBUFFERED=1 OMP_WAIT_POLICY=passive
 # the tree's commit for run.json (the device copy's git can be stale): echo HASH > COMMIT first
 [ -f COMMIT ] && export GSPH_COMMIT=$(cat COMMIT)
+# the reference data (../shared does not travel): cp -r ../shared/data .data here, carry .data
+[ -d .data ] && export GSPH_DATA=${GSPH_DATA:-$PWD/.data}
 START=$(date +%s); END=$(( START + ${TOTAL_S:-550} ))
 left() { echo $(( END - $(date +%s) )); }
 lim() { local l; l=$(left); [ "$l" -gt "$1" ] && echo "$1" || echo "$(( l > 5 ? l : 5 ))"; }  # lim CAP
@@ -89,6 +92,12 @@ for st in $DO; do
 done
 
 rm -rf "$O"/*/*/particles "$O"/*/*/*/particles "$O"/*/*/checkpoint "$O"/*/*/*/checkpoint "$O"/mpi/*/particles "$O"/mpi/*/checkpoint
+# what comes back from the device: at most 8 files of 16 MiB (64 MiB in all); a 51 MB tarball
+# (18:27 UTC, session 7) came back as nothing. Snapshots go first, then the tarball is cut in
+# 15 MiB parts (cat gpu6_X.tar.gz.part-* | tar xz).
+rm -f "$O"/val/validation_gpu4.tar.gz   # the same files again
+find "$O" \( -name 'particles_*.nc' -o -name 'fields*.nc' -o -name '*.vtu' -o -name '*.vtk' \) -size +1M -delete 2>/dev/null
 T=$(mktemp -d); tar czf "$T/gpu6_$PART.tar.gz" --exclude particles --exclude checkpoint --exclude '*.nc.part' -C "$O" . \
-  && rm -rf "${O:?}" && mkdir -p "$OUT" && mv "$T/gpu6_$PART.tar.gz" "$OUT/"
+  && rm -rf "${O:?}" && mkdir -p "$OUT" && split -b 15M -d -a 1 "$T/gpu6_$PART.tar.gz" "$OUT/gpu6_$PART.tar.gz.part-"
+[ "$(ls "$OUT"/gpu6_"$PART".tar.gz.part-* | wc -l)" -le 4 ] || echo "WARNING: more than 4 parts (60 MiB): the rest will not come back"
 ls -la "$OUT"; echo "== part $PART done after $(( $(date +%s) - START )) s"

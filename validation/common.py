@@ -20,14 +20,7 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 CASES = ROOT / "cases"
 
-
-def data_dir() -> Path:
-    """The reference data: $GSPH_DATA, else shared/data beside or inside the repository."""
-    env = os.environ.get("GSPH_DATA")
-    for p in ([Path(env)] if env else []) + [ROOT / "shared" / "data", ROOT.parent / "shared" / "data"]:
-        if p.is_dir():
-            return p
-    raise FileNotFoundError("reference data not found: set GSPH_DATA to the shared/data directory")
+from gsph.sweep.references import data_dir  # noqa: E402  (one lookup for sweeps and validation)
 
 
 def parser(description: str, default_out: str) -> argparse.ArgumentParser:

@@ -63,12 +63,12 @@ def auto_reference(case) -> str | None:
 
 # ----------------------------------------------------------------------------- reading output
 def data_dir() -> Path:
-    """The reference data: $GSPH_DATA, else shared/data beside the repository."""
+    """The reference data: $GSPH_DATA, else shared/data beside or inside the repository."""
     env = os.environ.get("GSPH_DATA")
     if env:
         return Path(env)
     root = Path(__file__).resolve().parents[2]
-    for cand in (root.parent / "shared" / "data", root / "data"):
+    for cand in (root.parent / "shared" / "data", root / "shared" / "data", root / "data"):
         if cand.is_dir():
             return cand
     raise FileNotFoundError(f"reference data not found: set GSPH_DATA (looked in {root.parent / 'shared' / 'data'})")
