@@ -123,6 +123,25 @@ def test_array_index_mode_runs_one_combination_and_collects_when_all_are_there(t
         assert list(ds["status"].values) == ["ok", "ok"] and list(ds["physics_alpha"].values) == [0.05, 0.1]
 
 
+def test_keep_done_extends_a_sweep_without_running_its_finished_combinations(tank, tmp_path, capsys):
+    """A sweep extended by a finer dp into the same directory with --keep-done runs only the new
+    combination; the finished records stay as they were, and the table holds all three."""
+    out = tmp_path / "sw"
+    base = ["sweep", str(tank), "--reference", "none", "--in-process", "--out", str(out)]
+    assert main(base + ["--vary", "sph.dp=0.04,0.02"]) == 0
+    before = {i: (out / f"run_00{i}" / "sweep_run.json").read_text() for i in (0, 1)}
+    capsys.readouterr()
+    assert main(base + ["--vary", "sph.dp=0.04,0.02,0.01", "--keep-done"]) == 0
+    log = capsys.readouterr().out
+    assert log.count("kept (ok") == 2 and "run 3/3: sph.dp=0.01\n" in log
+    assert {i: (out / f"run_00{i}" / "sweep_run.json").read_text() for i in (0, 1)} == before
+    with xr.open_dataset(out / "sweep.nc") as ds:
+        assert list(ds["sph_dp"].values) == [0.04, 0.02, 0.01] and list(ds["status"].values) == ["ok"] * 3
+    # another setting at an index is not the same combination: it runs again
+    assert main(base + ["--vary", "sph.dp=0.02,0.04", "--keep-done"]) == 0
+    assert "kept" not in capsys.readouterr().out
+
+
 def test_pareto_front():
     cost = [1, 2, 3, 4, np.nan]
     err = [0.5, 0.6, 0.1, 0.1, 0.01]

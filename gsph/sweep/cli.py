@@ -38,6 +38,9 @@ def add_parser(sub):
                    help="run the combinations in this process (kernels compiled once per physics; host memory is the "
                         "process's peak) instead of one subprocess each")
     p.add_argument("--progress", action="store_true", help="show each run's progress lines")
+    p.add_argument("--keep-done", action="store_true",
+                   help="keep the combinations already recorded under --out as finished with the same settings "
+                        "(ok or unstable) instead of running them again: extend a sweep by more values")
     p.add_argument("--list-references", action="store_true", help="print the built-in references and exit")
 
 
@@ -122,7 +125,8 @@ def main(args) -> int:
     out.mkdir(parents=True, exist_ok=True)
     (out / "sweep_command.json").write_text(json.dumps({"case": str(args.case), "vary": args.vary, "set": base,
                                                         "reference": ref}, indent=1) + "\n")
-    run_serial(plan, out, ref, in_process=args.in_process, progress=args.progress, argv_for_index=argv_for_index)
+    run_serial(plan, out, ref, in_process=args.in_process, progress=args.progress, argv_for_index=argv_for_index,
+               keep_done=args.keep_done)
     paths = collect(plan, out, ref)
     print(f"gsph sweep: table {paths['netcdf']} and {paths['csv']}" + (f", plot {paths['plot']}" if "plot" in paths else ""))
     return 0

@@ -162,12 +162,31 @@ def run_one(plan: Plan, index: int, out_root, reference: str | None, backend: st
     return rec
 
 
+KEPT_STATUSES = ("ok", "unstable")   # finished results; a stopped or failed run is run again
+
+
+def kept_record(plan: Plan, out_root, index) -> dict | None:
+    """The record of combination `index` already under out_root, if it finished with the same
+    physics (run.* and output.* settings aside): what --keep-done keeps instead of a rerun."""
+    rec = read_record(out_root, index)
+    if rec is not None and rec.get("status") in KEPT_STATUSES and _same_combination(rec["overrides"], plan.overrides(index)):
+        return rec
+    return None
+
+
 def run_serial(plan: Plan, out_root, reference, backend=None, in_process=False, progress=False,
-               argv_for_index=None, log=print) -> list[dict]:
-    """Every combination in turn. Subprocess mode runs `argv_for_index(i)` for each."""
+               argv_for_index=None, log=print, keep_done=False) -> list[dict]:
+    """Every combination in turn. Subprocess mode runs `argv_for_index(i)` for each. With
+    `keep_done`, a combination already recorded as finished (kept_record) is not run again, so
+    that a sweep can be extended by more values (a finer dp) into the same directory."""
     records = []
     for i in range(len(plan)):
         desc = " ".join(plan.overrides(i)[len(plan.base):])
+        kept = kept_record(plan, out_root, i) if keep_done else None
+        if kept is not None:
+            log(f"gsph sweep: run {i + 1}/{len(plan)}: {desc}: kept ({kept['status']}, recorded before)")
+            records.append(kept)
+            continue
         log(f"gsph sweep: run {i + 1}/{len(plan)}: {desc}")
         if in_process:
             rec = run_one(plan, i, out_root, reference, backend, progress=progress, in_process=True)
