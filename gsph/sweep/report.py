@@ -24,20 +24,17 @@ from .references import REFERENCES
 ROOT = Path(__file__).resolve().parents[2]
 
 GPU_ROWS = [
-    ("SPHERIC test 2, H1-H4 (3D)", "spheric2_heights",
+    ("SPHERIC test 2, H1-H4 (3D; the CPU row is dp = 0.04)", "spheric2_heights",
      "gsph sweep cases/spheric_test2.toml --backend cuda --vary sph.dp=0.02,0.01 --vary physics.precision=single,double "
      "--out out/accuracy/spheric2_dp_precision"),
-    ("2D dam break, fine dp (a/80, a/160)", "dambreak2d_front",
+    ("2D dam break, a/160 (the CPU rows stop at a/80)", "dambreak2d_front",
      "gsph sweep cases/dambreak2d.toml --backend cuda --set time.t_end=0.23 --set output.particles.dt=0.01 "
      "--vary sph.dp=0.0073,0.00365,0.001825,0.0009125 --vary physics.precision=single,double "
      "--out out/accuracy/dambreak2d_dp_gpu"),
-    ("2D dam break, diffusion models at a/80", "dambreak2d_front",
-     "gsph sweep cases/dambreak2d.toml --backend cuda --set time.t_end=0.23 --set output.particles.dt=0.01 "
-     "--set sph.dp=0.001825 --vary physics.diffusion=none,molteni,ferrari,fourtakas --out out/accuracy/dambreak2d_diffusion_gpu"),
-    ("Standing wave, dp convergence", "standing_wave",
+    ("Standing wave, dp convergence with both diffusion models (the CPU row: Molteni)", "standing_wave",
      "gsph sweep cases/standingwave2d.toml --backend cuda --vary sph.dp=0.02,0.01,0.005 --vary physics.diffusion=molteni,fourtakas "
      "--out out/accuracy/standingwave2d_dp_gpu"),
-    ("Wavemaker height against Biesel", "wavemaker_biesel",
+    ("Wavemaker height against Biesel, dp = 0.0075 (the CPU rows stop at 0.015)", "wavemaker_biesel",
      "gsph sweep cases/wavemaker2d.toml --backend cuda --vary sph.dp=0.03,0.015,0.0075 --out out/accuracy/wavemaker2d_dp_gpu"),
 ]
 
@@ -236,8 +233,8 @@ def build(root: Path, doc: Path, figdir: Path) -> str:
     L += _pairs(sweeps, "sph.h_over_dp", 1.3, "Smoothing length h/dp (against 1.3)",
                 "cost ratio = compute time / that at h/dp = 1.3 (the neighbour count grows as (h/dp)^dim).", findings)
     # ---------------------------------------------------------------- GPU
-    L += ["## Rows that need the GPU", "",
-          "Not run on this CPU (3D, fine dp, long wave runs). Run on a GPU machine, then "
+    L += ["## Finer rows for a GPU", "",
+          "Beyond the CPU rows above (finer dp, 3D at the validation resolution). Run on a GPU machine, then "
           "`python -m gsph.sweep.report` again with the sweep directories beside the CPU ones "
           "(or one per SLURM array task: `sbatch --array=0-(N-1) slurm/sweep.sbatch CASE ...`, N from `--count`):", ""]
     done = {s["command"].get("reference") for s in sweeps}
