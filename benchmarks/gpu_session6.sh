@@ -75,6 +75,12 @@ step_shared() {  # issues 8, 9: the GPU rows of docs/accuracy.md and validation/
   wait
   tail -12 "$O/val.log"; for f in "$O"/acc/*.log; do echo "== $f"; grep -v -i warn "$f" | tail -3; done
 }
+step_p1c0() {    # issue 9: is P1's ringing acoustic? The impact at twice the sound speed (period ~1/2, amplitude ~2x if so)
+  for c in 32.8 65.6; do
+    timeout "$(lim 120)" python3 validation/spheric2.py --backend cuda --dp 0.0125 --t-end 0.6 --tag "c0_$c" \
+      --set "physics.c0=$c" --out "$O/p1" --quiet > "$O/p1_c0_$c.log" 2>&1; tail -2 "$O/p1_c0_$c.log"
+  done
+}
 step_phases() {  # issue 7: every pass timed on the first 0.4 s of the reference scene
   timeout "$(lim 60)" $TTS --t-end 0.4 --phases --json "$O/tts_04_phases.json" 2>&1 | grep -v -i warn | tail -3
 }
