@@ -14,3 +14,10 @@ $S cases/poiseuille2d.toml --vary sph.dp=0.0001,0.00005,0.000025 --out $OUT/pois
 $S cases/hydrostatic2d.toml --set time.t_end=0.5 --vary sph.dp=0.02,0.01 --vary physics.precision=double,single --out $OUT/hydrostatic2d_dp_precision
 $S cases/hydrostatic2d.toml --set time.t_end=0.5 --set sph.dp=0.01 --vary physics.boundary=dynamic,lennard_jones,monaghan_kajtar,mdbc --vary physics.precision=double --out $OUT/hydrostatic2d_boundary
 $S cases/standingwave2d.toml --vary physics.precision=double,single --out $OUT/standingwave2d_precision
+# the later, longer CPU rows (minutes to ~35 min each on 2 cores; wall times in each sweep's table)
+$S $DB --set sph.dp=$A30 --vary physics.boundary=mdbc --out $OUT/dambreak2d_boundary_mdbc
+$S $DB --set sph.dp=0.001825 --vary physics.diffusion=none,molteni,ferrari,fourtakas --out $OUT/dambreak2d_diffusion_a80
+$S $DB --set sph.dp=0.001825 --vary physics.precision=single,double --out $OUT/dambreak2d_precision_a80
+$S cases/standingwave2d.toml --vary sph.dp=0.02,0.01,0.005 --keep-done --out $OUT/standingwave2d_dp_cpu
+$S cases/wavemaker2d.toml --vary sph.dp=0.04,0.03,0.015 --out $OUT/wavemaker2d_dp_cpu
+$S cases/spheric_test2.toml --vary sph.dp=0.04 --vary physics.precision=single,double --out $OUT/spheric2_dp_precision_cpu
