@@ -11,7 +11,7 @@ $S $DB --set sph.dp=$A30 --vary physics.diffusion=none,molteni,fourtakas --out $
 $S $DB --set sph.dp=$A30 --vary physics.boundary=dynamic,lennard_jones,monaghan_kajtar,mdbc --out $OUT/dambreak2d_boundary
 $S $DB --set sph.dp=$A30 --vary sph.h_over_dp=1.0,1.3,1.6 --out $OUT/dambreak2d_h
 $S cases/poiseuille2d.toml --vary sph.dp=0.0001,0.00005,0.000025 --out $OUT/poiseuille2d_dp
-$S cases/hydrostatic2d.toml --set time.t_end=0.5 --vary sph.dp=0.02,0.01 --vary physics.precision=double,single --out $OUT/hydrostatic2d_dp_precision
+$S cases/hydrostatic2d.toml --set time.t_end=0.5 --vary sph.dp=0.02,0.01,0.005 --vary physics.precision=double,single --keep-done --out $OUT/hydrostatic2d_dp_precision
 $S cases/hydrostatic2d.toml --set time.t_end=0.5 --set sph.dp=0.01 --vary physics.boundary=dynamic,lennard_jones,monaghan_kajtar,mdbc --vary physics.precision=double --out $OUT/hydrostatic2d_boundary
 $S cases/standingwave2d.toml --vary physics.precision=double,single --out $OUT/standingwave2d_precision
 # the later, longer CPU rows (minutes to ~35 min each on 2 cores; wall times in each sweep's table)

@@ -328,8 +328,10 @@ def _recommend(findings, sweeps):
     dpf = findings.get("dp", [])
     for name, other, dps, vals, oo in dpf:
         if oo == "few":
-            L.append(f"- {name} ({_other_text(other)}): two resolutions only (dp = {', '.join(f'{d:.4g}' for d in dps)}): "
-                     f"error {', '.join(_f(v, '{:.3g}') for v in vals)}, slope {slope(dps, vals):.2f}.")
+            n = ("one resolution", "two resolutions")[min(len(dps), 2) - 1]
+            L.append(f"- {name} ({_other_text(other)}): {n} only (dp = {', '.join(f'{d:.4g}' for d in dps)}): "
+                     f"error {', '.join(_f(v, '{:.3g}') for v in vals)}"
+                     + (f", slope {slope(dps, vals):.2f}." if len(dps) > 1 else "; no order without more resolutions."))
         elif oo is None or oo == "none":
             what = "not monotone" if oo is None else "still growing or flat (no order >= 0.05)"
             L.append(f"- {name} ({_other_text(other)}): the error against the reference is {what} over dp = "
