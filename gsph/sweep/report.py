@@ -319,7 +319,7 @@ def _recommend(findings, sweeps):
     if prec:
         crs = [f[3] for f in prec]
         des = [abs(f[5] - f[4]) for f in prec if math.isfinite(f[5] - f[4])]
-        L.append(f"- Precision: on these 2D CPU runs single takes {min(crs):.2f}-{max(crs):.2f} x the time of double and "
+        L.append(f"- Precision: on these CPU runs (2-core machine, shared: the times are noisy) single takes {min(crs):.2f}-{max(crs):.2f} x the time of double and "
                  f"changes the headline error by at most {max(des):.2g} (absolute). Use single for production on the GPU, "
                  "where it is the fast path: on an H200, dambreak3d at 1.5M particles (Verlet), mixed takes 1.135 x and "
                  "double 2.52 x the time of single per step, with 1.26 x and 1.90 x its device memory "
