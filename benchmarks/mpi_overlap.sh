@@ -15,7 +15,7 @@ export PYTHONUNBUFFERED=1 OMP_WAIT_POLICY=passive
 # found the system's Open MPI while MPICH's mpiexec (from the wheel) started the ranks, and each
 # process ran the whole case alone (gsph now refuses that). Try, in order, until `-n 2` gives
 # mpi4py a world of 2 ranks: the MPICH wheel's hydra with mpi4py pointed at its libmpi; the same
-# with libfabric's TCP/shm providers; the system's mpirun (Open MPI, root allowed) with the MPI
+# over libfabric's TCP provider; the system's mpirun (Open MPI, root allowed) with the MPI
 # mpi4py finds by itself. Every attempt's log goes to $OUT/mpi_check.log.
 WHEEL_MPIEXEC=$(command -v mpiexec || find /tmp/site -name mpiexec -type f | head -1)
 SYS_MPIRUN=$(PATH=$(echo "$PATH" | tr ':' '\n' | grep -v '^/tmp/site' | paste -sd:) command -v mpirun || true)
@@ -34,7 +34,7 @@ try_launcher() {  # try_launcher NAME LAUNCHER [VAR=VALUE ...]: exports the vars
 LIBMPI_NEXT=$(readlink -f "$(dirname "${WHEEL_MPIEXEC:-/x}")/../lib/libmpi.so.12" 2>/dev/null)
 [ -f "$LIBMPI_NEXT" ] || LIBMPI_NEXT=$(find /tmp/site -name 'libmpi.so.12' | head -1)
 try_launcher "mpich wheel" "$WHEEL_MPIEXEC" MPI4PY_LIBMPI="$LIBMPI_NEXT" \
- || try_launcher "mpich wheel, tcp" "$WHEEL_MPIEXEC" MPI4PY_LIBMPI="$LIBMPI_NEXT" FI_PROVIDER=tcp MPIR_CVAR_CH4_NETMOD=ofi \
+ || try_launcher "mpich wheel, tcp" "$WHEEL_MPIEXEC" MPI4PY_LIBMPI="$LIBMPI_NEXT" FI_PROVIDER=tcp \
  || try_launcher "system mpirun" "$SYS_MPIRUN" OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1 \
  || { echo "mpi_overlap: no launcher gave mpi4py a world of 2 ranks:"; tail -40 "$OUT/mpi_check.log"; } | tee -a "$OUT/summary.log"
 [ -n "$MPIEXEC" ] || exit 1

@@ -68,10 +68,11 @@ def data_dir() -> Path:
     if env:
         return Path(env)
     root = Path(__file__).resolve().parents[2]
-    for cand in (root.parent / "shared" / "data", root / "shared" / "data", root / "data"):
+    cands = (root.parent / "shared" / "data", root / "shared" / "data", root / "data")
+    for cand in cands:
         if cand.is_dir():
             return cand
-    raise FileNotFoundError(f"reference data not found: set GSPH_DATA (looked in {root.parent / 'shared' / 'data'})")
+    raise FileNotFoundError(f"reference data not found: set GSPH_DATA (looked in {', '.join(map(str, cands))})")
 
 
 def read_csv(name: str) -> tuple[list[str], np.ndarray]:

@@ -237,7 +237,6 @@ def build(root: Path, doc: Path, figdir: Path) -> str:
           "Beyond the CPU rows above (finer dp, 3D at the validation resolution). Run on a GPU machine, then "
           "`python -m gsph.sweep.report` again with the sweep directories beside the CPU ones "
           "(or one per SLURM array task: `sbatch --array=0-(N-1) slurm/sweep.sbatch CASE ...`, N from `--count`):", ""]
-    done = {s["command"].get("reference") for s in sweeps}
     for title, ref, cmd in GPU_ROWS:
         have = [s["name"] for s in sweeps if cmd.split("--out ")[-1].endswith(s["name"])]
         L += [f"- {title} (`{ref}`){' -- done: ' + ', '.join(have) if have else ''}:", f"  `{cmd}`"]
@@ -319,9 +318,9 @@ def _recommend(findings, sweeps):
     if prec:
         crs = [f[3] for f in prec]
         des = [abs(f[5] - f[4]) for f in prec if math.isfinite(f[5] - f[4])]
-        L.append(f"- Precision: on these CPU runs (2-core machine, shared: the times are noisy) single takes {min(crs):.2f}-{max(crs):.2f} x the time of double and "
-                 f"changes the headline error by at most {max(des):.2g} (absolute). Use single for production on the GPU, "
-                 "where it is the fast path: on an H200, dambreak3d at 1.5M particles (Verlet), mixed takes 1.135 x and "
+        L.append(f"- Precision: on these CPU runs (2-core machine, shared: the times are noisy) single takes "
+                 f"{min(crs):.2f}-{max(crs):.2f} x the time of double and changes the headline error by at most "
+                 f"{max(des):.2g} (absolute). Use single for production on the GPU, where it is the fast path: on an H200, dambreak3d at 1.5M particles (Verlet), mixed takes 1.135 x and "
                  "double 2.52 x the time of single per step, with 1.26 x and 1.90 x its device memory "
                  "(benchmarks/RESULTS.md, 2026-12-13 15:18 UTC). Keep mixed for very long domains and double for "
                  "long still-water runs (the stability-envelope tests measure those).")
