@@ -18,6 +18,9 @@ export PYTHONUNBUFFERED=1 OMP_WAIT_POLICY=passive
 # over libfabric's TCP provider; the system's mpirun (Open MPI, root allowed) with the MPI
 # mpi4py finds by itself. Every attempt's log goes to $OUT/mpi_check.log.
 WHEEL_MPIEXEC=$(command -v mpiexec || find /tmp/site -name mpiexec -type f | head -1)
+# The interpreter by its absolute path: Open MPI's mpirun, called as /usr/bin/mpirun, puts /usr/bin
+# first on the ranks' PATH, and there python3 is the system's, without the image's packages.
+PY=$(command -v python3)
 SYS_MPIRUN=$(PATH=$(echo "$PATH" | tr ':' '\n' | grep -v '^/tmp/site' | paste -sd:) command -v mpirun || true)
 : > "$OUT/mpi_check.log"
 MPIEXEC=""
@@ -25,26 +28,38 @@ try_launcher() {  # try_launcher NAME LAUNCHER [VAR=VALUE ...]: exports the vars
     local name=$1 launcher=$2; shift 2
     [ -n "$launcher" ] || return 1
     echo "== $name: $launcher $*" >> "$OUT/mpi_check.log"
-    if env "$@" timeout 60 "$launcher" -n 2 python3 -c "from mpi4py import MPI; assert MPI.COMM_WORLD.Get_size() == 2, MPI.Get_library_version()[:80]" >> "$OUT/mpi_check.log" 2>&1; then
+    if env "$@" timeout 60 "$launcher" -n 2 "$PY" -c "from mpi4py import MPI; assert MPI.COMM_WORLD.Get_size() == 2, MPI.Get_library_version()[:80]" >> "$OUT/mpi_check.log" 2>&1; then
         for kv in "$@"; do export "$kv"; done
         MPIEXEC=$launcher; echo "launcher: $name" | tee -a "$OUT/mpi_check.log"; return 0
     fi
     return 1
 }
 LIBMPI_NEXT=$(readlink -f "$(dirname "${WHEEL_MPIEXEC:-/x}")/../lib/libmpi.so.12" 2>/dev/null)
-[ -f "$LIBMPI_NEXT" ] || LIBMPI_NEXT=$(find /tmp/site -name 'libmpi.so.12' | head -1)
+[ -f "$LIBMPI_NEXT" ] || LIBMPI_NEXT=$(find /tmp/site -name 'libmpi.so.12*' | head -1)
+# pip --target may leave the wheel's data files (lib/libmpi.so.12) behind: take it from the wheel
+if [ ! -f "$LIBMPI_NEXT" ] && ls .whl/mpich-*.whl > /dev/null 2>&1; then
+    LIBMPI_NEXT=$("$PY" - .whl/mpich-*.whl <<'PYEOF'
+import os, sys, zipfile
+z = zipfile.ZipFile(sys.argv[1])   # the whole lib/ tree: libmpi loads lib/mpich/* by rpath
+for n in z.namelist():
+    if "/data/lib/" in n and not n.endswith("/"):
+        z.extract(n, "/tmp/mpich_lib")
+print(next(os.path.join(d, "libmpi.so.12") for d, _, f in os.walk("/tmp/mpich_lib") if "libmpi.so.12" in f))
+PYEOF
+)
+fi
 try_launcher "mpich wheel" "$WHEEL_MPIEXEC" MPI4PY_LIBMPI="$LIBMPI_NEXT" \
  || try_launcher "mpich wheel, tcp" "$WHEEL_MPIEXEC" MPI4PY_LIBMPI="$LIBMPI_NEXT" FI_PROVIDER=tcp \
  || try_launcher "system mpirun" "$SYS_MPIRUN" OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1 \
  || { echo "mpi_overlap: no launcher gave mpi4py a world of 2 ranks:"; tail -40 "$OUT/mpi_check.log"; } | tee -a "$OUT/summary.log"
 [ -n "$MPIEXEC" ] || exit 1
 nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv,noheader 2>/dev/null | tee "$OUT/card.txt"
-echo "mpiexec: $MPIEXEC; mpi4py's MPI: $(python3 -c 'from mpi4py import MPI; print(MPI.Get_library_version().splitlines()[0])'); dp = $DP, $STEPS steps" | tee -a "$OUT/card.txt"
+echo "mpiexec: $MPIEXEC; python: $PY; mpi4py's MPI: $("$PY" -c 'from mpi4py import MPI; print(MPI.Get_library_version().splitlines()[0])'); dp = $DP, $STEPS steps" | tee -a "$OUT/card.txt"
 run() {  # run NAME NRANKS SETTINGS...
     local name=$1 n=$2; shift 2
     local sets=(); for s in "$@"; do sets+=(--set "$s"); done
     echo "== $name: $n rank(s) $*" | tee -a "$OUT/summary.log"
-    /usr/bin/time -f "$name wall %e s" timeout ${RUN_TIMEOUT:-200} "$MPIEXEC" -n "$n" python3 -m gsph cases/dambreak3d.toml \
+    /usr/bin/time -f "$name wall %e s" timeout ${RUN_TIMEOUT:-200} "$MPIEXEC" -n "$n" "$PY" -m gsph cases/dambreak3d.toml \
         --backend $BACKEND --quiet --set sph.dp=$DP --set time.max_steps=$STEPS --set output.particles.dt=0 \
         --set 'time.integrator="predictor_corrector"' "${sets[@]}" --out "$OUT/$name" > "$OUT/$name.log" 2>&1
     grep -E "MPI:|done|timing|error|Error" "$OUT/$name.log" | tee -a "$OUT/summary.log"
