@@ -44,6 +44,13 @@ step_tts() {     # issue 7: the whole first second of the reference scene (2.67 
 step_tts_c0() {  # issue 7: the same second with GPUSPH's acoustic limit cfl h / c0 (time.acoustic_limit = "c0")
   timeout "$(lim ${TTS_CAP:-85})" $TTS --set time.acoustic_limit=\"c0\" --t-end 1.0 --json "$O/tts_1s_c0.json" 2>&1 | grep -v -i warn | tail -3
 }
+step_tts_acc() {  # issue 7: GPUSPH's acoustic limit against the double-precision predictor-corrector, dp 0.0125
+  local T="python3 benchmarks/time_to_solution.py --dp 0.0125 --backend cuda --t-end 1.0"
+  timeout "$(lim 60)" $T --integrator verlet --precision single --set sph.cell_size=\"h\" --set sph.cell_skin=0.25 \
+    --set time.cfl=0.3 --set time.acoustic_limit=\"c0\" --json "$O/tts_0.0125_verlet_c0.json" 2>&1 | grep -v -i warn | tail -1
+  timeout "$(lim 90)" $T --integrator predictor_corrector --precision double --json "$O/tts_0.0125_pc_double.json" 2>&1 | grep -v -i warn | tail -1
+  python3 benchmarks/time_to_solution.py --compare "$O/tts_0.0125_verlet_c0.json" "$O/tts_0.0125_pc_double.json" 2>&1 | grep -v -i warn
+}
 step_mirror() {  # issue 4: the wall mirror's cost (Lennard-Jones, Monaghan-Kajtar), baseline runs between
   timeout "$(lim 140)" python3 benchmarks/bench_models.py --dp 0.005 --steps 150 \
     --only "boundary lennard_jones" "boundary monaghan_kajtar" --json "$O/models_mirror.json" > "$O/models_mirror.log" 2>&1

@@ -107,7 +107,7 @@ class SPH(_Model):
     kernel: Literal["wendland_c2", "cubic_spline", "quadratic", "gaussian"] = Field("wendland_c2", description="Smoothing kernel: Wendland C2, cubic spline, GPUSPH's quadratic, or a Gaussian truncated at 2h.")
     cell_skin: Annotated[float, Field(ge=0, le=1)] = Field(0.1, description="Extra cell size beyond the support 2h, as a fraction of 2h; particles may move skin/2 between rebuilds.")
     cell_size: Literal["2h", "h"] = Field("2h", description="Cell size of the neighbour search: '2h' (cells of 2h (1 + cell_skin), the particle's cell and the 3^dim around it are searched) or 'h' (cells of h (1 + cell_skin), 5^dim searched: about 0.6 of the candidates of '2h' at the same skin, more cells to visit). Under MPI the halos are as many cell columns as the search reaches (2 with 'h').")
-    reuse_cells: bool = Field(True, description="Reuse the cell lists while no particle can have moved half a skin (fewer sorts; a different summation order than a sort every step, so results differ at rounding level). Off: sort every step (as decomposed runs always do).")
+    reuse_cells: bool = Field(True, description="Reuse the cell lists while no particle can have moved half a skin (fewer sorts; a different summation order than a sort every step, so results differ at rounding level). Decomposed runs too: migration and the halo rebuild happen at the sorts, the halo copies are refreshed by index in between. Off: sort (and, under MPI, migrate) every step.")
 
 
 class Time(_Model):

@@ -158,12 +158,15 @@ class Simulation:
     # ------------------------------------------------------------------------ building blocks
     def sort(self, force: bool = False, at=None):
         """Sort by cell when the skin requires it; afterwards ws.spare holds the state as it was
-        at that sort: the last good state, saved if a later step fails. Decomposed: every step,
-        migration and halo copies first (ws.spare[:n_owned] is then the last good state of this
-        rank), the owned mask and halo index lists after. force: sort now (after a removal);
-        at: the (step, t) of the state when it is not (self.step, self.t)."""
-        # (every step under MPI and with periodic axes: the halo and the wrap happen there)
-        due = (force or self.sorted_at is None or self.decomp is not None or self.skin <= 0
+        at that sort: the last good state, saved if a later step fails. Decomposed: the same
+        test (the drift is global, so every rank sorts at the same steps), migration and halo
+        copies first (ws.spare[:n_owned] is then the last good state of this rank), the owned
+        mask and halo index lists after; between sorts the halo copies are the same particles,
+        refreshed by index before every force pass. force: sort now (after a removal); at: the
+        (step, t) of the state when it is not (self.step, self.t)."""
+        # (every step with periodic axes: the wrap happens there)
+        due = (force or self.sorted_at is None or self.skin <= 0
+               or (self.decomp is not None and self.decomp.sort_due)
                or not self.case.sph.reuse_cells
                or self.phys.periodic_x or self.phys.periodic_y
                or self.drift + 1.5 * self.step_move > 0.5 * self.skin)
@@ -298,6 +301,7 @@ class Simulation:
             # migration drops them
             if nl:
                 ops.scatter(ws.dd_owned, lost, b.zeros((nl,), np.uint8), nl)
+            self.decomp.sort_due = True   # (collective: every rank removes at the same step)
             n_lost = int(self.allreduce(nl, "sum"))
             mass = float(self.allreduce(mass, "sum"))
             parts = self.comm.gather((ids, first), root=0) or []

@@ -61,10 +61,14 @@ def mpirun(n, *args, timeout=240, check=True):
     return proc
 
 
+SORTS = {}   # (case, overrides, steps) -> the reference's cell sorts
+
+
 def one_rank(case_path, overrides, steps):
-    """The reference: the same case, the same steps, in this process, no MPI, sorting every step
-    as a decomposed run does (so that both sum neighbours in the same order)."""
-    case = load_case(case_path, [*overrides, "sph.reuse_cells=false"])
+    """The reference: the same case, the same steps, in this process, no MPI. It sorts at the
+    same steps as a decomposed run (the same skin test on the same global drift), so that both
+    sum neighbours in the same order."""
+    case = load_case(case_path, list(overrides))
     sim = Simulation(case, backend=CPU(), write_output=False, log=lambda m: None)
     sim.integrator.start(sim)
     for cb in sim.callbacks:   # the scene's (moving and floating bodies), as the driver runs them
@@ -75,6 +79,7 @@ def one_rank(case_path, overrides, steps):
             sim.step_with_callbacks()
         s = sim.host_state()
         rows.append([sim.step, s.n, float(s.posm[:, 3].astype(np.float64).sum())])
+    SORTS[(str(case_path), tuple(overrides), steps)] = sim.stats.sorts
     return s.sorted_by_id(), np.array(rows), sim.t
 
 
@@ -124,6 +129,9 @@ def test_two_ranks_match_one_rank(case_file, two_ranks):
     assert np.array_equal(steps[:, 1], rows[:, 1])
     np.testing.assert_allclose(steps[:, 2], rows[:, 2], rtol=1e-13)
     assert steps[-1, 4] > 50, "the flow should have carried particles across the face"
+    # migration and the halo rebuild only at the cell sorts, the same steps as one rank's
+    sorts = SORTS[(str(case_file), tuple(BALANCED), 600)]
+    assert int(at600["sorts"]) == sorts < 300, f"{int(at600['sorts'])} sorts on 2 ranks, {sorts} on one, in 600 steps"
     ref200, _, _ = one_rank(case_file, BALANCED, 200)
     assert_same(ref200, at200, 1e-10)
 

@@ -123,8 +123,10 @@ def _assert_identical(off, on):
     for k in ("posm", "velr", "pid", "t", "steps"):
         assert np.array_equal(off[k], on[k]), f"{k} differs with decomp.overlap"
     sent, skipped, overlapped, _ = on["refreshes"]
-    assert overlapped > 0 and sent == 0, on["refreshes"]        # every second pass split
-    assert skipped == overlapped                                 # the first pass after a sort needs none
+    steps = int(on["steps"][-1, 0])
+    assert overlapped > 0 and sent == 0, on["refreshes"]        # every refreshed pass split
+    assert skipped == int(on["sorts"])                           # the first pass after a sort needs none
+    assert skipped + overlapped == 2 * steps                     # the predictor-corrector's two a step
     assert off["refreshes"][2] == 0 and off["refreshes"][0] == overlapped
     inner, rest = on["split"]
     assert inner > 0 and rest > 0, on["split"]

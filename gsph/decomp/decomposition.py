@@ -8,14 +8,18 @@ the updates run over all of them (a halo copy's own rates are never used: it is 
 its owner before every force pass and dropped before the next migration); the reductions (time
 step, health check) and the output count only the owned ones.
 
-Per step (Simulation.sort): global columns -> (every balance_every steps) load balance ->
-migration -> halo copies (of the edge `width` columns, gsph.decomp.halo.halo_width) -> sort ->
-owned mask and halo index lists. The first force pass after the sort needs no refresh (the
-copies were sent with that state); a later one (the predictor-corrector's second) refreshes
-them, with decomp.overlap split around the refresh (Decomposition.forces). The global particle count
-and the total mass are checked at every balance check (every balance_every steps), less the
-fluid particles removed when they left the domain (Simulation.remove_lost: they stop being owned
-and the next migration drops them).
+At a cell sort (Simulation.sort: when the global drift since the last one reaches half the
+skin, so every rank sorts at the same steps, or every step with sph.reuse_cells = false):
+global columns -> (balance_every steps or more since the last check) load balance -> migration
+-> halo copies (of the edge `width` columns, gsph.decomp.halo.halo_width) -> sort -> owned mask
+and halo index lists. Between sorts the particles keep their rank and their rows, and the halo
+copies are the same particles, refreshed by index: the skin argument of one rank's reused cell
+lists holds for them (a neighbour within 2h now was within 2h + skin at the sort, in a column
+the halo holds). The first force pass after a sort needs no refresh (the copies were sent with
+that state); every later one refreshes them, with decomp.overlap split around the refresh
+(Decomposition.forces). The global particle count and the total mass are checked at every
+balance check, less the fluid particles removed when they left the domain
+(Simulation.remove_lost: they stop being owned, and the next sort, due at once, drops them).
 """
 
 from __future__ import annotations
@@ -89,6 +93,8 @@ class Decomposition:
         # wall time of this rank's exchanges (the run's timing summary reports them)
         self.wall = {"migration": 0.0, "halo": 0.0}
         self.sorted_once = False
+        self.sort_due = False     # a sort at the next step whatever the skin (after a removal)
+        self.checked_at = 0       # the step of the last balance (or conservation) check
         F = sim.phys.float_type
         self.F = F
         self.P = sim.phys.pos_type
@@ -287,11 +293,15 @@ class Decomposition:
         ws = self.ws
         n = ws.n
         self.kernels.launch_cells(n, ws.state.posm, ws.gridf, self.gridn_global, ws.dd_col)
+        # checks at the first sort once balance_every (or, balance off, 100) steps have passed
         step = self.sim.step
-        if self.every > 0 and step > 0 and step % self.every == 0:
+        if self.every > 0 and step - self.checked_at >= self.every:
             self._balance(n)
-        elif self.every == 0 and step > 0 and step % 100 == 0:
+            self.checked_at = step
+        elif self.every == 0 and step - self.checked_at >= 100:
             self._balance_check(n)
+            self.checked_at = step
+        self.sort_due = False
         self.n_owned = migrate(self)
         self._rebind(self.n_owned)
         self._set_local_grid()

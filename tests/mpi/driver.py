@@ -56,7 +56,7 @@ def run_steps(args):
                  # rank 0's halo refreshes: sent whole, skipped (right after a sort), split
                  # around the force pass (decomp.overlap), and its last split (interior, rest)
                  refreshes=[d.refreshes[k] for k in ("sent", "skipped", "overlapped", "device")] if d else [0, 0, 0, 0],
-                 split=[d.rows[1], d.rows[3]] if d and d.rows else [0, 0])
+                 split=[d.rows[1], d.rows[3]] if d and d.rows else [0, 0], sorts=sim.stats.sorts)
 
     sim.integrator.start(sim)
     # the scene's callbacks (moving and floating bodies, sponges) as Simulation.run calls them
