@@ -71,7 +71,7 @@ for cells in $CELLS; do
         run "two_ranks_${cells}_overlap_$overlap" 2 "sph.cell_size=\"$cells\"" "decomp.overlap=$overlap"
     done
 done
-# one line per run: steps/s and the halo / migration share of rank 0's wall
+# one line per run: steps/s and the halo / migration share of rank 0's wall after the first step
 python3 - "$OUT/summary.log" <<'EOF' | tee "$OUT/table.txt"
 import re, sys
 name = None
@@ -82,7 +82,8 @@ for line in open(sys.argv[1]):
     m = re.search(r"([\d.]+) steps/s,", line)
     if m and name:
         sps = float(m.group(1))
-    t = re.search(r"timing over .*", line)
+    # the shares after the first step (its compilation and first exchanges left out)
+    t = re.search(r"timing after the first step .*", line)
     if t and name:
         share = {k: v for k, v in re.findall(r"(\w+) [\d.]+ s \((\d+)%\)", line)}
         print(f"{name:36s} {sps:8.2f} {share.get('halo', '-'):>7s} {share.get('migration', '-'):>11s} {share.get('forces', '-'):>8s}")

@@ -4,6 +4,7 @@ limit exits 85 with a checkpoint, and --restart auto continues from it."""
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -72,6 +73,12 @@ def test_signal_checkpoints_and_exits(tmp_path, sig, code):
     assert time.time() - t_sig < 60, "did not stop within a step"
     assert f"stopped by {signal.Signals(sig).name}" in log, log
     assert "timing over" in log and "neighbours" in log and "forces" in log
+    # the phases again without the first step (its compilation): one step fewer, less wall
+    total = re.search(r"timing over (\d+) steps, wall ([\d.]+) s", log)
+    later = re.search(r"timing after the first step \((\d+) steps\), wall ([\d.]+) s: neighbours ([\d.]+) s", log)
+    assert total and later, log[-2000:]
+    assert int(later.group(1)) == int(total.group(1)) - 1
+    assert 0 < float(later.group(2)) < float(total.group(2))
     manifest = json.loads((out / "checkpoint" / "latest.json").read_text())
     assert (out / "checkpoint" / manifest["files"][0]).exists()
     _all_readable(out)

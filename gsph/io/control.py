@@ -87,6 +87,7 @@ class RunControl:
         self.old_handlers = {}
         self.bar = None
         self.checkpoints = []
+        self.after_first = None   # (wall, timers, exchange walls) at the end of the first step
 
     # ------------------------------------------------------------------------- lifecycle
     def begin(self):
@@ -162,6 +163,11 @@ class RunControl:
         """Periodic checkpoints and the stop checks; returns the stop reason or None."""
         sim = self.sim
         now = time.perf_counter()
+        if sim.stats.steps == 1 and self.after_first is None:
+            # the first step carries the compilation and the first exchanges' set-up: the
+            # timing summary also gives the phases without it
+            walls = dict(sim.decomp.wall) if sim.decomp is not None else {}
+            self.after_first = (now, dict(self.timers), walls)
         flag = self.flag
         if self.wall_limit is not None and now - self.wall0 >= self.wall_limit:
             flag = max(flag, _CODES["wall_time_limit"])
@@ -231,7 +237,19 @@ class RunControl:
                 parts.append(f"{name} {wall:.3f} s ({100 * wall / total:.0f}%)" if total > 0 else name)
                 other -= wall
         parts.append(f"other {other:.3f} s")
-        return f"gsph: timing over {sim.stats.steps} steps, wall {total:.3f} s: " + ", ".join(parts)
+        text = f"gsph: timing over {sim.stats.steps} steps, wall {total:.3f} s: " + ", ".join(parts)
+        if self.after_first is not None and sim.stats.steps > 1:
+            t1, timers1, walls1 = self.after_first
+            span = time.perf_counter() - t1
+            now = dict(self.timers)
+            if sim.decomp is not None:
+                now.update({k: v - walls1.get(k, 0.0) for k, v in sim.decomp.wall.items()})
+            phases = {k: now[k] - timers1.get(k, 0.0) if k in timers1 else now[k] for k in now}
+            later = [f"{k} {v:.3f} s ({100 * v / span:.0f}%)" for k, v in phases.items() if span > 0]
+            later.append(f"other {span - sum(phases.values()):.3f} s")
+            text += (f"\ngsph: timing after the first step ({sim.stats.steps - 1} steps), wall {span:.3f} s: "
+                     + ", ".join(later))
+        return text
 
 
 def integrator_state(integrator) -> dict:
