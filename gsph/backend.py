@@ -147,8 +147,10 @@ class CUDA:
     def launcher(self, fn, fastmath=True, threads_per_block=None):
         from .cuda.launch import FastKernel
 
+        from .cuda.cache import jit
+
         kernel = per_particle_kernel(fn)
-        compiled = cuda.jit(fastmath=fastmath)(kernel)
+        compiled = jit(kernel, fastmath=fastmath)
         tpb = int(threads_per_block or self.threads_per_block)
         # prepared argument lists (gsph.cuda.launch): numba's dispatch types and marshals every
         # argument on every launch
@@ -168,7 +170,9 @@ class CUDA:
 
     def rows_launcher(self, fn, fastmath=True):
         """`launcher` over a list of particles: run(m, idx, *args), thread k -> particle idx[k]."""
-        compiled = cuda.jit(fastmath=fastmath)(rows_kernel(fn))
+        from .cuda.cache import jit
+
+        compiled = jit(rows_kernel(fn), fastmath=fastmath)
         tpb = self.threads_per_block
 
         def run(m, idx, *args):

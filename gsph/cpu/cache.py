@@ -54,8 +54,14 @@ def _function_key(fn, options, seen) -> bytes:
     return b"F(" + b"|".join(parts) + b")"
 
 
+def _is_dispatcher(v) -> bool:
+    # numba's CPU dispatchers, and numba-cuda's (not a numba.core Dispatcher): a compiled
+    # function with its source and options
+    return isinstance(v, Dispatcher) or (hasattr(v, "py_func") and isinstance(getattr(v, "targetoptions", None), dict))
+
+
 def _value_key(v, seen, top=True) -> bytes:
-    if isinstance(v, Dispatcher):
+    if _is_dispatcher(v):
         return _function_key(v.py_func, v.targetoptions, seen)
     if isinstance(v, types.FunctionType):
         return _function_key(v, {}, seen)
@@ -70,14 +76,23 @@ def _value_key(v, seen, top=True) -> bytes:
     return dumps(v)
 
 
+def code_key(fn) -> tuple:
+    """(hash of the bytecode, hash of the cells' stable key): what numba's index key hashes."""
+    cells = b""
+    if fn.__closure__ is not None:
+        cells = b"|".join(_value_key(c.cell_contents, frozenset({id(fn)})) for c in fn.__closure__)
+    h = lambda x: hashlib.sha256(x).hexdigest()  # noqa: E731
+    return (h(fn.__code__.co_code), h(cells))
+
+
+def content_tag(fn, options) -> str:
+    """A short name suffix per content (see njit)."""
+    return hashlib.sha256(_function_key(fn, options, frozenset())).hexdigest()[:16]
+
+
 class StableFunctionCache(FunctionCache):
     def _index_key(self, sig, codegen):
-        fn = self._py_func
-        cells = b""
-        if fn.__closure__ is not None:
-            cells = b"|".join(_value_key(c.cell_contents, frozenset({id(fn)})) for c in fn.__closure__)
-        h = lambda x: hashlib.sha256(x).hexdigest()  # noqa: E731
-        return (sig, codegen.magic_tuple(), (h(fn.__code__.co_code), h(cells)))
+        return (sig, codegen.magic_tuple(), code_key(self._py_func))
 
 
 def njit(fn=None, **options):
@@ -87,8 +102,7 @@ def njit(fn=None, **options):
         # mangles symbols by name and a per-process counter, so two cached variants (e.g. the
         # periodic and the plain neighbour loop) loaded into one process could share a symbol
         if f.__closure__:
-            tag = hashlib.sha256(_function_key(f, options, frozenset())).hexdigest()[:16]
-            f.__qualname__ = f"{f.__qualname__}_k{tag}"
+            f.__qualname__ = f"{f.__qualname__}_k{content_tag(f, options)}"
         d = _numba_njit(**options)(f)
         d._cache = StableFunctionCache(d.py_func)
         return d

@@ -9,6 +9,7 @@ import math
 
 import numpy as np
 from numba import cuda
+from .cache import jit as cached_jit
 
 from ..backend import simulator_active
 from ..kernels_base import PARTICLE_WORK, KernelsBase, Stats
@@ -181,7 +182,7 @@ STATS_THREADS = 256
 NO_PROBLEM = float(1 << 40)
 
 
-@cuda.jit
+@cached_jit
 def _reset_stats(res):
     res[0] = 0.0
     res[1] = 0.0

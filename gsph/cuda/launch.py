@@ -202,10 +202,13 @@ def _driver():
 
 
 def fast_kernel(fn=None, **jit_options):
-    """`cuda.jit(**jit_options)(fn)` wrapped in a FastKernel (usable as a decorator)."""
+    """`cuda.jit(**jit_options)(fn)` (cached on disk: gsph.cuda.cache) wrapped in a FastKernel
+    (usable as a decorator)."""
+    from .cache import jit
+
     if fn is None:
-        return lambda f: FastKernel(cuda.jit(**jit_options)(f))
-    return FastKernel(cuda.jit(**jit_options)(fn))
+        return lambda f: FastKernel(jit(f, **jit_options))
+    return FastKernel(jit(fn, **jit_options))
 
 
 def memset_u32(a, value: int = 0):

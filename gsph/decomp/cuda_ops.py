@@ -6,11 +6,12 @@ from __future__ import annotations
 
 import numpy as np
 from numba import cuda
+from ..cuda.cache import jit as cached_jit
 
 TPB = 256
 
 
-@cuda.jit
+@cached_jit
 def _count(code, n, counts):
     i = cuda.grid(1)
     if i < n:
@@ -19,7 +20,7 @@ def _count(code, n, counts):
             cuda.atomic.add(counts, c, np.uint32(1))
 
 
-@cuda.jit
+@cached_jit
 def _fill(code, n, starts, cursor, out):
     i = cuda.grid(1)
     if i < n:
@@ -51,14 +52,14 @@ def select(code, n, ncodes):
     return [out[int(starts[k]):int(starts[k + 1])] for k in range(ncodes)], counts
 
 
-@cuda.jit
+@cached_jit
 def _flag(code, n, flags):
     i = cuda.grid(1)
     if i < flags.shape[0]:
         flags[i] = np.uint32(1) if (i < n and code[i] == np.uint32(1)) else np.uint32(0)
 
 
-@cuda.jit
+@cached_jit
 def _split_fill(code, n, pos, ones, zeros):
     i = cuda.grid(1)
     if i < n:

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 from numba import cuda  # module level: the CUDA simulator swaps this global inside kernels
+from ..cuda.cache import jit as cached_jit
 
 from ..scene.floating import BF_WIDTH, atomic_force_torque, body_force_launcher, host_force_torque
 from .series import SeriesCallback
@@ -23,7 +24,7 @@ NSUM = 10     # force (3), moment about c0 (3), sum of (r - c0) (3), particle co
 
 
 def _cuda_tag():
-    @cuda.jit
+    @cached_jit
     def tag_kernel(pid, tag, pid0, nref, bf):
         i = cuda.grid(1)
         if i < pid.shape[0]:
@@ -38,7 +39,7 @@ def _cuda_tag():
 
 
 def _cuda_sums():
-    @cuda.jit
+    @cached_jit
     def sums_kernel(posm, bf, owned, use_owned, c0, sums):
         i = cuda.grid(1)
         if i < posm.shape[0] and bf[i, 3] < 0 and (use_owned == 0 or owned[i] != 0):

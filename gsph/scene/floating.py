@@ -44,6 +44,7 @@ import math
 
 import numpy as np
 from numba import cuda  # module level: the CUDA simulator swaps this global inside kernels
+from ..cuda.cache import jit as cached_jit
 
 from ..physics.eos import make_tait
 from ..physics.kernels import make_kernel
@@ -217,7 +218,7 @@ def host_force_torque(index, f, r, n) -> np.ndarray:
 
 
 def _cuda_tag():
-    @cuda.jit
+    @cached_jit
     def tag_kernel(kind, pid, refbody, pid0, nref, share, bf):
         i = cuda.grid(1)
         if i < kind.shape[0]:
@@ -236,7 +237,7 @@ def _cuda_tag():
 
 
 def _cuda_reduce():
-    @cuda.jit
+    @cached_jit
     def reduce_kernel(posm, kind, pid, bf, refbody, pid0, nref, com, owned, use_owned, sums):
         i = cuda.grid(1)
         if i < posm.shape[0] and kind[i] == np.uint8(MOVING) and (use_owned == 0 or owned[i] != 0):

@@ -1,0 +1,78 @@
+"""The CUDA backend's kernels get the same on-disk cache key in every process (numba-cuda's own
+key pickles the device functions in a closure with a per-process uuid, so every run compiled
+every kernel again), and different physics get different keys; on a real GPU a second process
+loads the kernels the first compiled."""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+PROBE = """
+import os, sys
+os.environ.pop("NUMBA_ENABLE_CUDASIM", None)
+from gsph.backend import CUDA
+from gsph.case import case_from_dict
+from gsph.cpu.cache import code_key
+from gsph.physics.record import Physics
+case = case_from_dict({"schema_version": 1, "case": {"name": "k"}, "domain": {"dim": 2},
+    "tank": {"lo": [0, 0], "hi": [0.4, 0.3]}, "fluid": [{"lo": [0, 0], "hi": [0.1, 0.1]}],
+    "sph": {"dp": 0.02}, "time": {"t_end": 0.1},
+    "physics": {"precision": sys.argv[1], "diffusion": sys.argv[2]}})
+be = object.__new__(CUDA)   # no GPU needed: the launchers are built, nothing is compiled
+be.device = 0
+k = be.kernels(Physics.from_case(case))
+d = k.launch_forces.kernel
+assert type(d._cache).__name__ == "StableCUDACache", type(d._cache)
+print(code_key(d.py_func)[1])
+"""
+
+
+def key(precision, diffusion):
+    env = {"PYTHONHASHSEED": "random", "PATH": os.environ.get("PATH", "/usr/bin:/bin"), "PYTHONPATH": str(ROOT)}
+    out = subprocess.run([sys.executable, "-c", PROBE, precision, diffusion], cwd=ROOT, capture_output=True,
+                         text=True, timeout=300, env=env)
+    assert out.returncode == 0, out.stderr[-2000:]
+    return out.stdout.strip().splitlines()[-1]
+
+
+def test_cuda_cache_key_is_the_same_in_every_process_and_follows_the_physics():
+    a, b = key("single", "molteni"), key("single", "molteni")
+    assert a == b
+    assert key("double", "molteni") != a
+    assert key("single", "fourtakas") != a
+
+
+RUN = """
+import os
+os.environ.pop("NUMBA_ENABLE_CUDASIM", None)
+from gsph.backend import CUDA
+from gsph.simulation import Simulation
+from test_backends import _case
+sim = Simulation(_case(3, "single", "verlet"), backend=CUDA(), write_output=False, log=lambda m: None)
+sim.run(progress=False)
+"""
+
+
+@pytest.mark.gpu
+def test_second_process_loads_the_kernels_from_the_cache(tmp_path):
+    """No timing: the first run writes the compiled kernels (.nbc) and their index (.nbi); the
+    second, the same case in a new process, writes no new kernel (every one was a cache hit)."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"), PYTHONPATH=f"{ROOT}{os.pathsep}{ROOT / 'tests'}")
+    env.pop("NUMBA_ENABLE_CUDASIM", None)
+
+    def run():
+        out = subprocess.run([sys.executable, "-c", RUN], cwd=ROOT, capture_output=True, text=True,
+                             timeout=600, env=env)
+        assert out.returncode == 0, out.stderr[-3000:]
+        return {p: p.stat().st_mtime_ns for p in (tmp_path / "cache").rglob("*.nbc")}
+
+    first = run()
+    kernels = [p for p in first if "kernel" in p.name]
+    assert len(kernels) >= 3, sorted(p.name for p in first)
+    second = run()
+    assert second == first, sorted(p.name for p in set(second) - set(first))
