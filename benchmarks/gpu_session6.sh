@@ -31,18 +31,28 @@ TTS="python3 benchmarks/time_to_solution.py --dp 0.004 --backend cuda --integrat
 # The steps, each a function; DO names them in the order they run (a shorter call when
 # machines are scarce). Without the tests in DO the launches stay numba's (unless set).
 step_tests() {   # real-GPU correctness: CUDA against CPU, forces.nc's sums, prepared launches against numba's
-  GSPH_TEST_GPU=1 timeout "$(lim 170)" python3 -m pytest -q -rf tests/test_gpu.py tests/test_gpu_launch.py > "$O/gpu_tests.log" 2>&1
+  GSPH_TEST_GPU=1 timeout "$(lim 200)" python3 -m pytest -q -rf tests/test_gpu.py tests/test_gpu_launch.py \
+    tests/test_cuda_cache.py > "$O/gpu_tests.log" 2>&1
   echo "gpu tests rc=$?"; tail -4 "$O/gpu_tests.log"
   if [ -z "${GSPH_CUDA_LAUNCH:-}" ] && grep -q passed "$O/gpu_tests.log" && ! grep -q "FAILED tests/test_gpu_launch" "$O/gpu_tests.log"; then
     export GSPH_CUDA_LAUNCH=prepared
   fi
-  echo "launches from here: ${GSPH_CUDA_LAUNCH:-numba}" | tee -a "$O/card.txt"
+  # the on-disk kernel cache (gsph.cuda.cache), once a second process loaded every kernel
+  if [ -z "${GSPH_CUDA_CACHE:-}" ] && grep -q passed "$O/gpu_tests.log" && ! grep -q "FAILED tests/test_cuda_cache" "$O/gpu_tests.log"; then
+    export GSPH_CUDA_CACHE=1
+  fi
+  echo "launches from here: ${GSPH_CUDA_LAUNCH:-numba}; kernel cache: ${GSPH_CUDA_CACHE:-off}" | tee -a "$O/card.txt"
 }
 step_tts() {     # issue 7: the whole first second of the reference scene (2.67 M particles), front and obstacle force
   timeout "$(lim ${TTS_CAP:-85})" $TTS --t-end 1.0 --json "$O/tts_1s.json" 2>&1 | grep -v -i warn | tail -3
 }
 step_tts_c0() {  # issue 7: the same second with GPUSPH's acoustic limit cfl h / c0 (time.acoustic_limit = "c0")
   timeout "$(lim ${TTS_CAP:-85})" $TTS --set time.acoustic_limit=\"c0\" --t-end 1.0 --json "$O/tts_1s_c0.json" 2>&1 | grep -v -i warn | tail -3
+}
+step_setup() {    # issue 7: the set-up with the kernel cache, a cold then a warm process (dp 0.0125, 0.05 s)
+  for k in cold warm; do
+    timeout "$(lim 40)" $TTS --set time.acoustic_limit=\"c0\" --dp 0.0125 --t-end 0.05 --json "$O/setup_$k.json" 2>&1 | grep -v -i warn | tail -1
+  done
 }
 step_tts_acc() {  # issue 7: GPUSPH's acoustic limit against the double-precision predictor-corrector, dp 0.0125
   local T="python3 benchmarks/time_to_solution.py --dp 0.0125 --backend cuda --t-end 1.0"

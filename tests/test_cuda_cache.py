@@ -15,6 +15,7 @@ ROOT = Path(__file__).resolve().parents[1]
 PROBE = """
 import os, sys
 os.environ.pop("NUMBA_ENABLE_CUDASIM", None)
+os.environ["GSPH_CUDA_CACHE"] = "1"
 from gsph.backend import CUDA
 from gsph.case import case_from_dict
 from gsph.cpu.cache import code_key
@@ -62,7 +63,8 @@ sim.run(progress=False)
 def test_second_process_loads_the_kernels_from_the_cache(tmp_path):
     """No timing: the first run writes the compiled kernels (.nbc) and their index (.nbi); the
     second, the same case in a new process, writes no new kernel (every one was a cache hit)."""
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"), PYTHONPATH=f"{ROOT}{os.pathsep}{ROOT / 'tests'}")
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"), PYTHONPATH=f"{ROOT}{os.pathsep}{ROOT / 'tests'}",
+               GSPH_CUDA_CACHE="1")
     env.pop("NUMBA_ENABLE_CUDASIM", None)
 
     def run():

@@ -8,9 +8,15 @@ process: every run compiled every kernel again (~6 s of the reference scene's se
 H100, whatever the particle count). `jit` here keys the cells by what determines the code
 (gsph.cpu.cache.code_key: bytecode, options, source stamps, globals, recursively). In the
 simulator nothing is compiled and nothing is cached.
+
+Opt-in for now (GSPH_CUDA_CACHE=1, read when the kernels are defined): the second-process test
+(tests/test_cuda_cache.py, GSPH_TEST_GPU=1) has not yet run on a card; benchmarks/gpu_session6.sh
+turns it on once that test passes, as it does the prepared launches.
 """
 
 from __future__ import annotations
+
+import os
 
 from ..cpu.cache import code_key, content_tag
 
@@ -42,7 +48,7 @@ def jit(fn=None, **options):
 
     from ..backend import simulator_active
 
-    if simulator_active():
+    if simulator_active() or os.environ.get("GSPH_CUDA_CACHE", "0") != "1":
         return cuda.jit(**options)(fn)
     if fn.__closure__:
         # one cache index per content: the closures of one factory share a qualified name
