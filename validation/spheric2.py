@@ -206,10 +206,18 @@ def report(outputs: list[Path], figdir: Path) -> str:
              "runs to 1 s at dp = 0.008 and with free-slip walls (validation/gpu_session4.sh) test resolution and bed "
              "friction. The peak is not aliasing: the run to 1 s with the 1 ms averaged probes (H200, commit 03b7305) "
              "peaks at 76 kPa as the instantaneous one did (78 kPa), and its averages ring (+76, +30, -33, +34, +21, "
-             "-25 kPa, 1 ms apart, after the impact at 0.423 s): an acoustic oscillation of the weakly compressible "
-             "water with a period of 2-3 ms and an amplitude of the order of rho c0 u, which the experiment's sensor "
-             "does not show (a smooth rise to a 10 kPa plateau). The rows 'P1 mean' and 'P1 standard deviation' over "
-             "the first 30 ms after each series' onset separate the impact's mean load from that ringing.", ""]
+             "-25 kPa, 1 ms apart, after the impact at 0.423 s), which the experiment's sensor does not show (a smooth "
+             "rise to a 10 kPa plateau). Nor is it the acoustic water hammer rho c0 u of the weakly compressible "
+             "water, which would double with c0: the runs to 0.6 s with c0 = 32.8 and 65.6 m/s (H100, commit 2928d81, "
+             "rows dp0.0125_t0.6_c0_*) peak at 78 and 87 kPa (+11 %), with the same mean over the first 30 ms (13.2 "
+             "and 13.0 kPa) and a ringing (standard deviation) that falls only from 20.4 to 16.0 kPa; the onset moves "
+             "5 ms later at the higher c0. Resolution moves the onset, not the peak: at dp = 0.008 (2.06 M particles, "
+             "H100) the onset lag falls from 26 to 21 ms (the first fluid in the kernel from 22 to 20 ms) and the "
+             "peak stays at 73 kPa. The spike therefore does not scale as an acoustic pressure; a likely source, "
+             "not yet tested, is the first particles of the tongue hitting the wall particles at the probe (dynamic "
+             "no-slip walls here), to be checked against the boundary model, the probe's distance from the face "
+             "and the density diffusion. The rows 'P1 mean' and 'P1 standard deviation' over the first 30 ms "
+             "after each series' onset separate the impact's mean load from that ringing.", ""]
     table = ["| run | dp (m) | particles | simulated (s) | steps | wall (s) | particle-steps | machine | metric | gsph | experiment | error | target | |",
              "|" + "---|" * 14]
     # the 0-6 s plots: the finest run that covers (nearly) the whole 6 s, else the finest

@@ -156,7 +156,11 @@ def build(root: Path, doc: Path, figdir: Path) -> str:
          "carries the compilation), particle-steps and particle-steps/s.", ""]
     cards = sorted({r.get("card", "") for s in sweeps for r in s["records"] if r.get("card")})
     L += ["Machines: " + "; ".join(cards) + ". The CPU rows ran on a 2-core machine shared with other jobs: "
-          "their absolute times are noisy (compare within a sweep; the runs of one sweep ran back to back).", ""]
+          "their absolute times are noisy (compare within a sweep; the runs of one sweep ran back to back)."
+          + (" The GPU rows ran beside other sweeps and validation runs sharing the card (benchmarks/"
+             "gpu_session6.sh, step `shared`): small 2D cases are launch-bound there, so their times say "
+             "little about the card; compare them within a sweep only." if any("cuda" in c for c in cards) else ""),
+          ""]
     # ---------------------------------------------------------------- per sweep
     L += ["## The sweeps", ""]
     for s in sweeps:
@@ -238,8 +242,16 @@ def build(root: Path, doc: Path, figdir: Path) -> str:
           "`python -m gsph.sweep.report` again with the sweep directories beside the CPU ones "
           "(or one per SLURM array task: `sbatch --array=0-(N-1) slurm/sweep.sbatch CASE ...`, N from `--count`):", ""]
     for title, ref, cmd in GPU_ROWS:
-        have = [s["name"] for s in sweeps if cmd.split("--out ")[-1].endswith(s["name"])]
-        L += [f"- {title} (`{ref}`){' -- done: ' + ', '.join(have) if have else ''}:", f"  `{cmd}`"]
+        have = [s for s in sweeps if cmd.split("--out ")[-1].endswith(s["name"])]
+        # the combinations of the command's --vary lists, against the runs recorded
+        wanted = math.prod(len(part.split()[0].split("=", 1)[1].split(",")) for part in cmd.split("--vary ")[1:])
+        done = ""
+        if have:
+            got = sum(len(s["records"]) for s in have)
+            names = ", ".join(s["name"] for s in have)
+            done = (f" -- done: {names}" if got >= wanted
+                    else f" -- partly done ({got} of {wanted} runs; the rest ran out of device time): {names}")
+        L += [f"- {title} (`{ref}`){done}:", f"  `{cmd}`"]
     L.append("")
     L += _recommend(findings, sweeps)
     text = "\n".join(L) + "\n"
