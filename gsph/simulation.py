@@ -130,6 +130,7 @@ class Simulation:
         # last sort: `drift` bounds that displacement, `step_move` the last step's.
         self.drift = 0.0
         self.step_move = 0.0
+        self.body_speed = 0.0   # the fastest moving-body particle (set by the scene's motions)
         self.sorted_at = None   # (step, t) of the last sort: the state ws.spare holds
         # Callbacks: objects with start(sim), before_step(sim) (optional), after_step(sim) and
         # finish(sim), called in order (prescribed motions, output writers, diagnostics, stop
@@ -355,8 +356,9 @@ class Simulation:
             limits["dt_max"] = self.case.time.dt_max
         if self.phys.laminar:
             limits["viscous"] = 0.125 * self.h * self.h / self.case.nu
-        # no particle may leave the skin of its cell before the next sort
-        vfast = vmax + amax * min(limits.values())
+        # no particle may leave the skin of its cell before the next sort (the moving bodies'
+        # particles included: gsph.scene.motion.Motions.speed_bound)
+        vfast = max(vmax, self.body_speed) + amax * min(limits.values())
         if vfast > 0 and self.skin > 0:
             limits["skin"] = (0.5 * self.skin - self.drift) / vfast
         which = min(limits, key=limits.get)

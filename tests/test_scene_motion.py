@@ -191,3 +191,56 @@ def test_gate_follows_its_law_and_holds_the_water(single_thread):
     # and the water does go under it once it is up: the front has moved on
     t, h = rec.states[-1]
     assert h.posm[h.kind == 0, 0].max() > 0.4 + dp
+
+
+class SkinWatch:
+    """The largest displacement of a moving-body particle, since the last cell sort, at the
+    start of a step that reuses the cell lists (what that step's force pass searches with)."""
+
+    def __init__(self):
+        self.ref = None
+        self.at_start = None
+        self.sorts = 0
+        self.worst = 0.0
+        self.fastest = 0.0
+
+    @staticmethod
+    def _moving(sim):
+        h = sim.host_state()
+        m = h.kind == 2
+        return h.posm[m][np.argsort(h.pid[m])][:, :2].astype(float)
+
+    def start(self, sim):
+        pass
+
+    def before_step(self, sim):
+        self.at_start = self._moving(sim)
+        self.fastest = max(self.fastest, sim.body_speed)
+
+    def after_step(self, sim):
+        if sim.stats.sorts > self.sorts:     # sorted at this step's start
+            self.sorts = sim.stats.sorts
+            self.ref = self.at_start
+        elif self.ref is not None:
+            self.worst = max(self.worst, float(np.sqrt(((self.at_start - self.ref) ** 2).sum(axis=1)).max()))
+
+    def finish(self, sim):
+        pass
+
+
+def test_a_gate_faster_than_the_water_stays_within_the_cell_skin(single_thread):
+    """A gate lifted at 60 m/s^2 out of still water moves faster than any fluid particle: the
+    cell skin's drift counts the bodies' speed, so no gate particle has moved more than half the
+    skin since the sort whose cell lists a step searches with (the fluid's |v|max alone let it
+    move ~5x that: 12.9 mm against 2.7 mm)."""
+    case = gate_case(dp=0.02, t_end=0.12, t_start=0.0)
+    case = case.model_copy(update={
+        "geometry": [case.geometry[0].model_copy(update={"motion": case.geometry[0].motion.model_copy(
+            update={"acceleration": 60.0})})],
+        "time": case.time.model_copy(update={"integrator": "verlet"})})
+    sim = Simulation(case, backend=backends.CPU(), write_output=False, log=lambda m: None)
+    watch = SkinWatch()
+    sim.callbacks.append(watch)
+    sim.run(progress=False)
+    assert watch.fastest > 5.0    # (60 m/s^2 until it has risen 0.4 m: 6.9 m/s)
+    assert 0 < watch.worst <= 0.5 * sim.skin * (1 + 1e-9), (watch.worst, 0.5 * sim.skin)

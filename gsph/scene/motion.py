@@ -417,6 +417,10 @@ class Motions:
         self.t_set = None
         self.t_prev = 0.0
         self.forces = None
+        # per body: its particles' reference positions (float64), for the largest distance from
+        # the hinge (the speed bound of the cell skin, see apply)
+        self.refs = [np.asarray(body.ref, np.float64) for body in self.bodies]
+        self.reach = {}
         if self.rigid:
             from .floating import FloatingForces
 
@@ -434,12 +438,32 @@ class Motions:
             self.bodyp.copy_to_device(self.host)
         else:
             self.bodyp[:] = self.host
+        sim.body_speed = self.speed_bound()
         s = sim.ws.state
         self.launch(sim.ws.n, s.posm, s.velr, s.kind, s.pid, self.ref, self.refbody, self.bodyp,
                     self.pid0, self.nref)
         if self.forces is not None:
             self.forces.place_normals(sim, self.bodies, self.rigid)
         self.t_set = t
+
+    def speed_bound(self) -> float:
+        """The fastest moving-body particle now, bounded by |u| + |w| R (R: the largest distance
+        of a body's particles from its hinge, which a rigid motion keeps): the cell skin's drift
+        counts it (Simulation.time_step), since the fluid's |v|max need not cover a gate or a flap
+        tip moving faster than the water around it. The same on every rank (host numbers)."""
+        fastest = 0.0
+        dim = self.refs[0].shape[1] if self.refs else 0
+        for k, row in enumerate(self.host):
+            row = np.asarray(row, np.float64)
+            hinge = row[B_HINGE:B_HINGE + dim]
+            key = (k, hinge.tobytes())
+            if key not in self.reach:
+                ref = self.refs[k]
+                self.reach[key] = float(np.sqrt(((ref - hinge) ** 2).sum(axis=1)).max()) if len(ref) else 0.0
+            u = float(np.linalg.norm(row[B_U:B_U + 3]))
+            w = float(np.linalg.norm(row[B_W:B_W + 3]))
+            fastest = max(fastest, u + w * self.reach[key])
+        return fastest
 
     def advance_floating(self, sim):
         """Sum the fluid's force and torque on each floating body and move it over the step."""
