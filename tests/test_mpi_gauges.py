@@ -60,12 +60,16 @@ def _one_and_two_ranks(tmp_path, text, read):
 
 
 @needs_mpirun
-def test_gauges_and_probes_two_ranks_equal_one_rank(tmp_path):
+@pytest.mark.parametrize("reuse", ["false", "true"])
+def test_gauges_and_probes_two_ranks_equal_one_rank(tmp_path, reuse):
+    """Sorting every step, and reusing the cell lists (a particle owned by one rank may then
+    drift past the slab face until the next sort: the neighbour's halo copy of it is counted)."""
     def read(out):
         with xr.open_dataset(out / "gauges.nc") as g, xr.open_dataset(out / "probes.nc") as p:
             return g.eta.values.copy(), p.p.values.copy(), p.u.values.copy()
 
-    (e1, p1, u1), (e2, p2, u2) = _one_and_two_ranks(tmp_path, CASE, read)
+    text = CASE.replace("reuse_cells = false", f"reuse_cells = {reuse}")
+    (e1, p1, u1), (e2, p2, u2) = _one_and_two_ranks(tmp_path, text, read)
     assert e1.shape == e2.shape and e1.shape[0] >= 8
     assert np.isfinite(e1).all()
     # the surge has reached the second gauge's slab and the column is falling at the first
@@ -89,7 +93,7 @@ def test_forces_of_a_body_across_the_slab_face_two_ranks_equal_one_rank(tmp_path
     text = text.replace("t_end = 10.0", "t_end = 0.05").replace("progress_interval = 0", """progress_interval = 0
 dir = "OUT"
 particles = { dt = 0 }
-forces = { dt = 0.005, bodies = ["box"] }""").replace("[sph]", "[decomp]\nbalance_every = 0\n[sph]\nreuse_cells = false")
+forces = { dt = 0.005, bodies = ["box"] }""").replace("[sph]", "[decomp]\nbalance_every = 0\n[sph]\nreuse_cells = true")
     def read(out):
         with xr.open_dataset(out / "forces.nc") as ds:
             return np.stack([ds["fx"].values[:, 0], ds["fy"].values[:, 0]])
