@@ -57,6 +57,7 @@ def main(argv=None):
     p.add_argument("--deadline", type=float, default=None, help="Unix time by which every run must have stopped")
     p.add_argument("--t-end", type=float, default=None,
                    help="simulated time, s (default: from H, to cover the run-up maximum: t_end_for)")
+    p.add_argument("--tag", default="", help="appended to each run's name (e.g. free_slip with --set physics.wall_slip=...)")
     args = p.parse_args(argv)
     for H in [float(s) for s in args.H.split(",") if s]:
         extra = list(args.overrides)
@@ -66,7 +67,7 @@ def main(argv=None):
                 print(f"solitary_runup: H/d = {H:g} skipped: {left:.0f} s left before the deadline", flush=True)
                 continue
             extra.append(f"run.wall_time_limit={left!r}")
-        label = f"H{H:g}_dp{args.dp:g}"
+        label = f"H{H:g}_dp{args.dp:g}" + (f"_{args.tag}" if args.tag else "")
         out = Path(args.out) / "solitary_runup" / label
         t_end = args.t_end or t_end_for(H)
         sim = common.run_case(common.CASES / "solitary_runup.toml", overrides(H, args.dp, extra, t_end), args.backend, out,
@@ -128,6 +129,8 @@ def report(outputs: list[Path], figdir: Path) -> str:
         law = float(synolakis_runup(Hn, COT))
         reached = info["t_end"] >= info.get("t_target", info["t_end"]) - 1e-6
         note = "" if reached else f" (stopped at t = {info['t_end']:.3g} s of {info['t_target']:.3g})"
+        if any(o.replace(" ", "") == 'physics.wall_slip="free_slip"' for o in info.get("overrides", [])):
+            note += " (free-slip walls)"
         table.append(f"| {info['label']}{note} | {info['dp_over_d']:g} | {info['n_particles']} | {info['t_end']:.3g} | "
                      f"{info['steps']} | {info['wall_s']:.0f} | {info['particle_steps']:.3g} | {info['machine']} | {Hn:g} | "
                      f"{H_toe:.3f} | {rmax['R_1dp']:.3f} | {rmax['R_2dp']:.3f} | {rest:.3f} | {law:.3f} | "
@@ -140,7 +143,7 @@ def report(outputs: list[Path], figdir: Path) -> str:
                   label=lbl if lbl not in ax.get_legend_handles_labels()[1] else None)
         ax.loglog([H_toe], [rmax["R_1dp"]], markers[key], color="C1", ms=4,
                   label=(lbl + ", H at toe") if (lbl + ", H at toe") not in ax.get_legend_handles_labels()[1] else None)
-        ax2.plot(t, ru["R_1dp"], label=f"{info['label']} (1 dp)")
+        ax2.plot(t, ru["R_1dp"], label=f"{info['label']}{' free-slip' if 'free-slip' in note else ''} (1 dp)")
     ax.set_xlabel("H/d")
     ax.set_ylabel("R/d")
     ax.grid(alpha=0.3, which="both")
@@ -159,7 +162,11 @@ def report(outputs: list[Path], figdir: Path) -> str:
               "R/d at rest: what the run-up line reads on the still water before the wave arrives (the bias of the "
               "wet-column threshold at this dp). At dp = d/10 the wave loses height on its way (see H/d at the toe) and "
               "the thin run-up tongue is thinner than the threshold, so the coarse CPU run underestimates R; the GPU "
-              "sweep (validation/gpu_session.sh) is the comparison.", ""]
+              "sweep (validation/gpu_session.sh) is the comparison. The walls' friction matters as much: at H/d = 0.1 "
+              "and d/10 the same run with free-slip walls (`--set physics.wall_slip=\"free_slip\" --tag free_slip`: "
+              "no viscous force between the fluid and the beach) runs up to R/d = 0.142 against 0.077 with the "
+              "default no-slip walls (1 dp threshold; 0.128 against 0.116 at 2 dp). The no-slip beach brakes the "
+              "thin tongue over its whole length; the GPU runs at d/25 and d/30 above are no-slip.", ""]
     return "\n".join(lines)
 
 
