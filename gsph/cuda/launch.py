@@ -12,10 +12,10 @@ kernel parameters in ctypes storage; a launch with the same arrays only writes t
 into their slots and calls cuLaunchKernel. The parameter layout is numba's own (the fields
 `_prepare_args` produces, in its order), so the kernel sees exactly what a numba launch passes.
 
-It is opt-in (GSPH_CUDA_LAUNCH = "prepared") until tests/test_gpu_launch.py (prepared launches
-bit-identical to numba's) has passed on a card: the default, "numba", sends every launch through
-numba's dispatcher (the baseline of the measurement in benchmarks/RESULTS.md); the simulator
-always uses numba's path. (Not GSPH_LAUNCH: the slurm/ scripts use that for the MPI launcher.)
+It is the default since tests/test_gpu_launch.py (prepared launches bit-identical to numba's)
+and tests/test_gpu.py passed on an H100 (2026-12-13, benchmarks/RESULTS.md, eighth session):
+GSPH_CUDA_LAUNCH = "numba" sends every launch through numba's dispatcher (the baseline of the
+measurements there); the simulator always uses numba's path. (Not GSPH_LAUNCH: the slurm/ scripts use that for the MPI launcher.)
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ from numba import cuda
 
 from ..backend import simulator_active
 
-_MODE = os.environ.get("GSPH_CUDA_LAUNCH", "numba")  # (a test may set it: read at each launch)
+_MODE = os.environ.get("GSPH_CUDA_LAUNCH", "prepared")  # (a test may set it: read at each launch)
 if _MODE not in ("prepared", "numba"):
     raise ValueError(f"GSPH_CUDA_LAUNCH={_MODE!r}: allowed prepared, numba")
 
