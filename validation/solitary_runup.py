@@ -165,8 +165,9 @@ def report(outputs: list[Path], figdir: Path) -> str:
               "sweep (validation/gpu_session.sh) is the comparison. The walls' friction matters as much: at H/d = 0.1 "
               "and d/10 the same run with free-slip walls (`--set physics.wall_slip=\"free_slip\" --tag free_slip`: "
               "no viscous force between the fluid and the beach) runs up to R/d = 0.142 against 0.077 with the "
-              "default no-slip walls (1 dp threshold; 0.128 against 0.116 at 2 dp). The no-slip beach brakes the "
-              "thin tongue over its whole length; the GPU runs at d/25 and d/30 above are no-slip.", ""]
+              "default no-slip walls (1 dp threshold; 0.128 against 0.116 at 2 dp), and at H/d = 0.3 to 0.324 "
+              "against 0.234 (2 dp: 0.285 against 0.191). The no-slip beach brakes the thin tongue over its whole "
+              "length; the GPU runs at d/25 and d/30 above are no-slip.", ""]
     return "\n".join(lines)
 
 
