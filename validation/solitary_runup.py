@@ -143,7 +143,7 @@ def report(outputs: list[Path], figdir: Path) -> str:
                   label=lbl if lbl not in ax.get_legend_handles_labels()[1] else None)
         ax.loglog([H_toe], [rmax["R_1dp"]], markers[key], color="C1", ms=4,
                   label=(lbl + ", H at toe") if (lbl + ", H at toe") not in ax.get_legend_handles_labels()[1] else None)
-        ax2.plot(t, ru["R_1dp"], label=f"{info['label']}{' free-slip' if 'free-slip' in note else ''} (1 dp)")
+        ax2.plot(t, ru["R_1dp"], label=f"{info['label']}{' free-slip' if 'free-slip' in note and 'free_slip' not in info['label'] else ''} (1 dp)")
     ax.set_xlabel("H/d")
     ax.set_ylabel("R/d")
     ax.grid(alpha=0.3, which="both")
