@@ -145,9 +145,8 @@ class CUDA:
         return cuda.jit(device=True, fastmath=fastmath)(fn)
 
     def launcher(self, fn, fastmath=True, threads_per_block=None):
-        from .cuda.launch import FastKernel
-
         from .cuda.cache import jit
+        from .cuda.launch import FastKernel
 
         kernel = per_particle_kernel(fn)
         compiled = jit(kernel, fastmath=fastmath)

@@ -1,6 +1,35 @@
 """Small case builders shared by the tests."""
 
+import subprocess
+import sys
+from pathlib import Path
+
 from gsph.case import case_from_dict
+
+ROOT = Path(__file__).resolve().parents[1]
+
+# The head of a cache-key probe script (tests/test_cpu_cache.py, tests/test_cuda_cache.py): the
+# simulator off, a small 2D case with precision sys.argv[1] and density diffusion sys.argv[2].
+KEY_PROBE_CASE = """
+import os, sys
+os.environ.pop("NUMBA_ENABLE_CUDASIM", None)
+from gsph.case import case_from_dict
+from gsph.physics.record import Physics
+case = case_from_dict({"schema_version": 1, "case": {"name": "k"}, "domain": {"dim": 2},
+    "tank": {"lo": [0, 0], "hi": [0.4, 0.3]}, "fluid": [{"lo": [0, 0], "hi": [0.1, 0.1]}],
+    "sph": {"dp": 0.02}, "time": {"t_end": 0.1},
+    "physics": {"precision": sys.argv[1], "diffusion": sys.argv[2]}})
+"""
+
+
+def probe_key(script, precision, diffusion, path="/usr/bin:/bin"):
+    """The last line a probe script prints, run in a fresh process with a random string hash
+    seed (keys must not depend on it) and nothing of this process's environment but PATH."""
+    env = {"PYTHONHASHSEED": "random", "PATH": path, "PYTHONPATH": str(ROOT)}
+    out = subprocess.run([sys.executable, "-c", script, precision, diffusion], cwd=ROOT, capture_output=True,
+                         text=True, timeout=300, env=env)
+    assert out.returncode == 0, out.stderr[-2000:]
+    return out.stdout.strip().splitlines()[-1]
 
 
 def tank_case(dim=2, dp=0.02, width=0.4, depth=0.3, height=None, t_end=0.05, precision="double",

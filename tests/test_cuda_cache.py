@@ -6,24 +6,14 @@ loads the kernels the first compiled."""
 import os
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
+from helpers import KEY_PROBE_CASE, ROOT, probe_key
 
-ROOT = Path(__file__).resolve().parents[1]
-
-PROBE = """
-import os, sys
-os.environ.pop("NUMBA_ENABLE_CUDASIM", None)
+PROBE = KEY_PROBE_CASE + """
 os.environ["GSPH_CUDA_CACHE"] = "1"
 from gsph.backend import CUDA
-from gsph.case import case_from_dict
 from gsph.cpu.cache import code_key
-from gsph.physics.record import Physics
-case = case_from_dict({"schema_version": 1, "case": {"name": "k"}, "domain": {"dim": 2},
-    "tank": {"lo": [0, 0], "hi": [0.4, 0.3]}, "fluid": [{"lo": [0, 0], "hi": [0.1, 0.1]}],
-    "sph": {"dp": 0.02}, "time": {"t_end": 0.1},
-    "physics": {"precision": sys.argv[1], "diffusion": sys.argv[2]}})
 be = object.__new__(CUDA)   # no GPU needed: the launchers are built, nothing is compiled
 be.device = 0
 k = be.kernels(Physics.from_case(case))
@@ -34,11 +24,7 @@ print(code_key(d.py_func)[1])
 
 
 def key(precision, diffusion):
-    env = {"PYTHONHASHSEED": "random", "PATH": os.environ.get("PATH", "/usr/bin:/bin"), "PYTHONPATH": str(ROOT)}
-    out = subprocess.run([sys.executable, "-c", PROBE, precision, diffusion], cwd=ROOT, capture_output=True,
-                         text=True, timeout=300, env=env)
-    assert out.returncode == 0, out.stderr[-2000:]
-    return out.stdout.strip().splitlines()[-1]
+    return probe_key(PROBE, precision, diffusion, path=os.environ.get("PATH", "/usr/bin:/bin"))
 
 
 def test_cuda_cache_key_is_the_same_in_every_process_and_follows_the_physics():

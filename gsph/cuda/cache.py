@@ -17,10 +17,12 @@ turns it on once that test passes, as it does the prepared launches.
 from __future__ import annotations
 
 import os
+from functools import lru_cache
 
 from ..cpu.cache import code_key, content_tag
 
 
+@lru_cache(maxsize=None)
 def _stable_cache_class():
     import numba_cuda
     from numba.cuda.dispatcher import CUDACache
@@ -33,9 +35,6 @@ def _stable_cache_class():
             return key
 
     return StableCUDACache
-
-
-_CLASS = []
 
 
 def jit(fn=None, **options):
@@ -55,9 +54,7 @@ def jit(fn=None, **options):
         fn.__qualname__ = f"{fn.__qualname__}_k{content_tag(fn, options)}"
     d = cuda.jit(**options)(fn)
     try:
-        if not _CLASS:
-            _CLASS.append(_stable_cache_class())
-        d._cache = _CLASS[0](d.py_func)
+        d._cache = _stable_cache_class()(d.py_func)
     except Exception:   # (a source without a writable cache place: compiled every time, as before)
         pass
     return d

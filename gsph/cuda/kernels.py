@@ -9,11 +9,11 @@ import math
 
 import numpy as np
 from numba import cuda
-from .cache import jit as cached_jit
 
 from ..backend import simulator_active
 from ..kernels_base import PARTICLE_WORK, KernelsBase, Stats
 from ..pairs import PROBLEM_LOST
+from .cache import jit as cached_jit
 from .launch import FastKernel, copy_to_host, fast_kernel, memset_u32
 
 # elements per scan block (two per thread): 2048 makes the scan of ~2.3M cells (cells of h)

@@ -15,7 +15,8 @@ into their slots and calls cuLaunchKernel. The parameter layout is numba's own (
 It is the default since tests/test_gpu_launch.py (prepared launches bit-identical to numba's)
 and tests/test_gpu.py passed on an H100 (2026-12-13, benchmarks/RESULTS.md, eighth session):
 GSPH_CUDA_LAUNCH = "numba" sends every launch through numba's dispatcher (the baseline of the
-measurements there); the simulator always uses numba's path. (Not GSPH_LAUNCH: the slurm/ scripts use that for the MPI launcher.)
+measurements there); the simulator always uses numba's path. (Not GSPH_LAUNCH: the slurm/
+scripts use that for the MPI launcher.)
 """
 
 from __future__ import annotations

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 from numba import cuda
+
 from ..cuda.cache import jit as cached_jit
 
 TPB = 256

@@ -241,10 +241,9 @@ class RunControl:
         if self.after_first is not None and sim.stats.steps > 1:
             t1, timers1, walls1 = self.after_first
             span = time.perf_counter() - t1
-            now = dict(self.timers)
+            phases = {k: v - timers1[k] for k, v in self.timers.items()}
             if sim.decomp is not None:
-                now.update({k: v - walls1.get(k, 0.0) for k, v in sim.decomp.wall.items()})
-            phases = {k: now[k] - timers1.get(k, 0.0) if k in timers1 else now[k] for k in now}
+                phases.update({k: v - walls1.get(k, 0.0) for k, v in sim.decomp.wall.items()})
             later = [f"{k} {v:.3f} s ({100 * v / span:.0f}%)" for k, v in phases.items() if span > 0]
             later.append(f"other {span - sum(phases.values()):.3f} s")
             text += (f"\ngsph: timing after the first step ({sim.stats.steps - 1} steps), wall {span:.3f} s: "

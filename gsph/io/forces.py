@@ -14,8 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 from numba import cuda  # module level: the CUDA simulator swaps this global inside kernels
-from ..cuda.cache import jit as cached_jit
 
+from ..cuda.cache import jit as cached_jit
 from ..scene.floating import BF_WIDTH, atomic_force_torque, body_force_launcher, host_force_torque
 from .series import SeriesCallback
 from .timeseries import SeriesFile, Static, Var, data_attrs, station_statics

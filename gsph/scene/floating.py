@@ -44,8 +44,8 @@ import math
 
 import numpy as np
 from numba import cuda  # module level: the CUDA simulator swaps this global inside kernels
-from ..cuda.cache import jit as cached_jit
 
+from ..cuda.cache import jit as cached_jit
 from ..physics.eos import make_tait
 from ..physics.kernels import make_kernel
 from ..physics.viscosity import make_viscosity

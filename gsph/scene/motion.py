@@ -417,10 +417,9 @@ class Motions:
         self.t_set = None
         self.t_prev = 0.0
         self.forces = None
-        # per body: its particles' reference positions (float64), for the largest distance from
-        # the hinge (the speed bound of the cell skin, see apply)
-        self.refs = [np.asarray(body.ref, np.float64) for body in self.bodies]
-        self.reach = {}
+        # per body: the largest distance of its particles from its hinge (fixed for a prescribed
+        # law and for a floating body's X0), found at the first apply: see speed_bound
+        self.reach = None
         if self.rigid:
             from .floating import FloatingForces
 
@@ -451,19 +450,14 @@ class Motions:
         of a body's particles from its hinge, which a rigid motion keeps): the cell skin's drift
         counts it (Simulation.time_step), since the fluid's |v|max need not cover a gate or a flap
         tip moving faster than the water around it. The same on every rank (host numbers)."""
-        fastest = 0.0
-        dim = self.refs[0].shape[1] if self.refs else 0
-        for k, row in enumerate(self.host):
-            row = np.asarray(row, np.float64)
-            hinge = row[B_HINGE:B_HINGE + dim]
-            key = (k, hinge.tobytes())
-            if key not in self.reach:
-                ref = self.refs[k]
-                self.reach[key] = float(np.sqrt(((ref - hinge) ** 2).sum(axis=1)).max()) if len(ref) else 0.0
-            u = float(np.linalg.norm(row[B_U:B_U + 3]))
-            w = float(np.linalg.norm(row[B_W:B_W + 3]))
-            fastest = max(fastest, u + w * self.reach[key])
-        return fastest
+        rows = np.asarray(self.host, np.float64)
+        if self.reach is None:
+            self.reach = [float(np.linalg.norm(np.asarray(b.ref, np.float64) - r[B_HINGE:B_HINGE + b.ref.shape[1]],
+                                               axis=1).max()) if b.count else 0.0
+                          for b, r in zip(self.bodies, rows)]
+        u = np.linalg.norm(rows[:, B_U:B_U + 3], axis=1)
+        w = np.linalg.norm(rows[:, B_W:B_W + 3], axis=1)
+        return float(np.max(u + w * np.asarray(self.reach), initial=0.0))
 
     def advance_floating(self, sim):
         """Sum the fluid's force and torque on each floating body and move it over the step."""

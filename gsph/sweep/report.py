@@ -250,7 +250,7 @@ def build(root: Path, doc: Path, figdir: Path) -> str:
             got = sum(len(s["records"]) for s in have)
             names = ", ".join(s["name"] for s in have)
             done = (f" -- done: {names}" if got >= wanted
-                    else f" -- partly done ({got} of {wanted} runs; the rest ran out of device time): {names}")
+                    else f" -- partly done ({got} of {wanted} runs recorded): {names}")
         L += [f"- {title} (`{ref}`){done}:", f"  `{cmd}`"]
     L.append("")
     L += _recommend(findings, sweeps)
@@ -332,7 +332,8 @@ def _recommend(findings, sweeps):
         des = [abs(f[5] - f[4]) for f in prec if math.isfinite(f[5] - f[4])]
         L.append(f"- Precision: on these CPU runs (2-core machine, shared: the times are noisy) single takes "
                  f"{min(crs):.2f}-{max(crs):.2f} x the time of double and changes the headline error by at most "
-                 f"{max(des):.2g} (absolute). Use single for production on the GPU, where it is the fast path: on an H200, dambreak3d at 1.5M particles (Verlet), mixed takes 1.135 x and "
+                 f"{max(des):.2g} (absolute). Use single for production on the GPU, where it is the fast path: "
+                 "on an H200, dambreak3d at 1.5M particles (Verlet), mixed takes 1.135 x and "
                  "double 2.52 x the time of single per step, with 1.26 x and 1.90 x its device memory "
                  "(benchmarks/RESULTS.md, 2026-12-13 15:18 UTC). Keep mixed for very long domains and double for "
                  "long still-water runs (the stability-envelope tests measure those).")
