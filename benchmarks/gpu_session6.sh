@@ -99,6 +99,33 @@ step_p1c0() {    # issue 9: is P1's ringing acoustic? The impact at twice the so
       --set "physics.c0=$c" --out "$O/p1" --quiet > "$O/p1_c0_$c.log" 2>&1; tail -2 "$O/p1_c0_$c.log"
   done
 }
+step_p1suspects() {  # issue 9: P1's impact spike against its suspects (dp 0.0125, to 0.6 s, ~25 s each alone)
+  # fast: 0.1 ms averages, the pulse's shape (an acoustic pulse lasts ~2h/c0 and doubles with c0);
+  # then the boundary model, the bed friction, the density diffusion and the probe 2 dp from the face
+  local V=("fast|--set output.probes.dt=0.0001" "fast_c0_65.6|--set output.probes.dt=0.0001 --set physics.c0=65.6"
+           "mdbc|--set physics.boundary=mdbc" "free_slip|--set physics.wall_slip=free_slip"
+           "fourtakas|--set physics.diffusion=fourtakas" "probe2dp|--set probes.0.x=0.8495")
+  for v in "${V[@]}"; do
+    [ "$(left)" -gt 60 ] || { echo "p1 ${v%%|*} skipped"; continue; }
+    timeout "$(lim 90)" python3 validation/spheric2.py --backend cuda --dp 0.0125 --t-end 0.6 --tag "${v%%|*}" \
+      ${v#*|} --out "$O/p1" --quiet > "$O/p1_${v%%|*}.log" 2>&1; echo "p1 ${v%%|*} rc=$?"; tail -1 "$O/p1_${v%%|*}.log"
+  done
+}
+step_long() {    # issue 9: the long validation runs side by side to one deadline (2D runs are launch-bound)
+  # wave setup at H/dp = 6 (dp 0.01: the dp 0.02 and 1/64 waves decayed before they could shoal);
+  # the d/25 run-ups with free-slip walls; the 3D WaveTank's 20 s
+  local D=$(( $(date +%s) + $(left) - 25 )) V="$O/val"; mkdir -p "$V"
+  python3 validation/wave_setup.py --backend cuda --dp "${SETUP_DP:-0.01}" --t-end 30 --deadline "$D" \
+    --out "$V" --quiet > "$V/wave_setup.log" 2>&1 &
+  for H in 0.1 0.3; do
+    python3 validation/solitary_runup.py --backend cuda --dp 0.04 --H $H --tag free_slip \
+      --set physics.wall_slip=free_slip --deadline "$D" --out "$V" --quiet > "$V/runup_$H.log" 2>&1 &
+  done
+  python3 validation/gpusph_waves.py --backend cuda --case wavetank --dp 0.03 --t-end 20 \
+    --set output.mean.spin_up=10.0 --set output.particles.dt=0.0 --deadline "$D" --out "$V" --quiet > "$V/wavetank.log" 2>&1 &
+  wait
+  for f in "$V"/*.log; do echo "== $f"; grep -v -i warn "$f" | tail -2; done
+}
 step_phases() {  # issue 7: every pass timed on the first 0.4 s of the reference scene
   timeout "$(lim 60)" $TTS --t-end 0.4 --phases --json "$O/tts_04_phases.json" 2>&1 | grep -v -i warn | tail -3
 }

@@ -1,5 +1,6 @@
 """Small case builders shared by the tests."""
 
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -22,10 +23,18 @@ case = case_from_dict({"schema_version": 1, "case": {"name": "k"}, "domain": {"d
 """
 
 
+def pythonpath(*first) -> str:
+    """PYTHONPATH for a subprocess: the given directories (default the repository), then this
+    process's own (where the dependencies may be installed, as on the device machines)."""
+    inherited = os.environ.get("PYTHONPATH", "")
+    return os.pathsep.join([str(p) for p in (first or (ROOT,))] + ([inherited] if inherited else []))
+
+
 def probe_key(script, precision, diffusion, path="/usr/bin:/bin"):
     """The last line a probe script prints, run in a fresh process with a random string hash
-    seed (keys must not depend on it) and nothing of this process's environment but PATH."""
-    env = {"PYTHONHASHSEED": "random", "PATH": path, "PYTHONPATH": str(ROOT)}
+    seed (keys must not depend on it) and nothing of this process's environment but PATH and
+    the module search path."""
+    env = {"PYTHONHASHSEED": "random", "PATH": path, "PYTHONPATH": pythonpath()}
     out = subprocess.run([sys.executable, "-c", script, precision, diffusion], cwd=ROOT, capture_output=True,
                          text=True, timeout=300, env=env)
     assert out.returncode == 0, out.stderr[-2000:]

@@ -8,7 +8,7 @@ import subprocess
 import sys
 
 import pytest
-from helpers import KEY_PROBE_CASE, ROOT, probe_key
+from helpers import KEY_PROBE_CASE, ROOT, probe_key, pythonpath
 
 PROBE = KEY_PROBE_CASE + """
 os.environ["GSPH_CUDA_CACHE"] = "1"
@@ -49,7 +49,7 @@ sim.run(progress=False)
 def test_second_process_loads_the_kernels_from_the_cache(tmp_path):
     """No timing: the first run writes the compiled kernels (.nbc) and their index (.nbi); the
     second, the same case in a new process, writes no new kernel (every one was a cache hit)."""
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"), PYTHONPATH=f"{ROOT}{os.pathsep}{ROOT / 'tests'}",
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"), PYTHONPATH=pythonpath(ROOT, ROOT / "tests"),
                GSPH_CUDA_CACHE="1")
     env.pop("NUMBA_ENABLE_CUDASIM", None)
 

@@ -11,6 +11,7 @@ from gsph.io import sampling
 from gsph.io.series import Lines
 from gsph.simulation import Simulation
 
+from helpers import pythonpath
 from output_cases import output_case, output_case_dict
 
 
@@ -165,7 +166,7 @@ def test_point_kernel_ptx_is_single_precision(root):
     import subprocess
     import sys
 
-    env = dict(os.environ, NUMBA_ENABLE_CUDASIM="0", PYTHONPATH=str(root))
+    env = dict(os.environ, NUMBA_ENABLE_CUDASIM="0", PYTHONPATH=pythonpath(root))
     proc = subprocess.run([sys.executable, "-c", PTX_SCRIPT], capture_output=True, text=True, env=env,
                           timeout=600, cwd=root)
     assert proc.returncode == 0, proc.stderr[-3000:]

@@ -103,6 +103,25 @@ def impact_stats(t, p, onset):
     return (float(sel.mean()), float(sel.std())) if sel.size else (float("nan"), float("nan"))
 
 
+def pulse_width(t, p, t_peak, p_peak):
+    """Width (s) of the pulse around t_peak at half its height p_peak / 2 (interpolated)."""
+    t, p = np.asarray(t, float), np.asarray(p, float)
+    k = int(np.argmin(np.abs(t - t_peak)))
+    half = 0.5 * p_peak
+    lo = k
+    while lo > 0 and p[lo - 1] >= half:
+        lo -= 1
+    hi = k
+    while hi < len(p) - 1 and p[hi + 1] >= half:
+        hi += 1
+    t_lo = t[lo] if lo == 0 else t[lo - 1] + (t[lo] - t[lo - 1]) * (half - p[lo - 1]) / (p[lo] - p[lo - 1])
+    t_hi = t[hi] if hi == len(p) - 1 else t[hi] + (t[hi + 1] - t[hi]) * (p[hi] - half) / (p[hi] - p[hi + 1])
+    return float(t_hi - t_lo)
+
+
+FINE_SAMPLES = 2.5e-4   # s: probe intervals this short resolve the impact pulse (its width row)
+
+
 def metrics(t_h, H, t_p, P, data, phi=None):
     """The test's metrics: dict name -> (gsph, experiment or target, error, target, pass).
     Onset: the same definition on both series (first rise through 10 % of the measured peak, a
@@ -125,6 +144,10 @@ def metrics(t_h, H, t_p, P, data, phi=None):
     rel = (p_peak_sim - p_peak_exp) / p_peak_exp
     out[f"P1 peak in {PEAK_WINDOW[0]}-{PEAK_WINDOW[1]} s, Pa"] = (p_peak_sim, p_peak_exp, rel, PEAK_TARGET,
                                                                  abs(rel) <= PEAK_TARGET)
+    if len(ts) > 1 and np.median(np.diff(ts)) <= FINE_SAMPLES:
+        # an acoustic pulse of the weakly compressible water lasts ~ 2h / c0 and rises ~ rho c0 u
+        w = pulse_width(ts, ps, t_peak_sim, p_peak_sim)
+        out["P1 impact pulse: width at half its peak, s"] = (w, None, w, None, None)
     # the impact's mean load and its ringing: each series over the IMPACT_WINDOW s after its own onset
     (m_sim, s_sim), (m_exp, s_exp) = impact_stats(ts, ps, on_sim), impact_stats(data["t"], data["P1"], on_exp)
     w = f"{1000 * IMPACT_WINDOW:.0f} ms after each series' onset"
@@ -166,7 +189,14 @@ def read_run(d):
         P = {n: np.asarray(pr["p"].values[:, k], float) for k, n in enumerate(names)}
         P["phi"] = {n: np.asarray(pr["fluid_fraction"].values[:, k], float) for k, n in enumerate(names)}
         P["averaged"] = bool(int(pr.attrs.get("probe_average_over_interval", 0)))
+    P["interval"] = float(np.median(np.diff(t_p))) if len(t_p) > 1 else float("nan")
     return t_h, H, t_p, P
+
+
+def probe_kind(P) -> str:
+    """How the probe series was sampled, e.g. '1 ms averages' or 'instantaneous every 1 ms'."""
+    ms = f"{1000 * P['interval']:.2g} ms"
+    return f"{ms} averages" if P["averaged"] else f"instantaneous every {ms}"
 
 
 def report(outputs: list[Path], figdir: Path) -> str:
@@ -225,7 +255,7 @@ def report(outputs: list[Path], figdir: Path) -> str:
     for d in runs:
         info = common.read_run(d)
         t_h, H, t_p, P = read_run(d)
-        probe = "1 ms averages" if P["averaged"] else "instantaneous every 1 ms"
+        probe = probe_kind(P)
         for name, (val, ref, err, target, ok) in metrics(t_h, H, t_p, P, data, P["phi"]["P1"]).items():
             tgt = "" if target is None else target
             if name.startswith("H") and "RMS" in name:
@@ -280,7 +310,7 @@ def report(outputs: list[Path], figdir: Path) -> str:
     for d in runs:
         _, _, t_p1, P1 = read_run(d)
         ax.plot(*sensor_series(t_p1, P1["P1"]), lw=0.8, label=f"gsph {common.read_run(d)['label']} "
-                f"({'1 ms averages' if P1['averaged'] else 'instantaneous'})")
+                f"({probe_kind(P1)})")
     ax.set_xlim(0.3, 0.8)
     ax.set_ylim(-5000, 25000)
     ax.set_xlabel("t (s)")
