@@ -167,6 +167,29 @@ def test_spheric2_metrics_synthetic():
     assert pk[2] == pytest.approx(-0.1, abs=0.01) and pk[4]
 
 
+def test_spheric2_impact_pulse_and_running_load():
+    """Fine samples: the pulse's width at half height; any samples: the 10 ms running mean keeps
+    a plateau and a spike's impulse and averages a ringing away."""
+    data = spheric2.load_data()
+    t = np.arange(0.0, 1.0, 1e-4)
+    sigma, t0 = 5e-4, 0.45
+    plateau = 1.0e4 * np.clip((t - 0.42) / 0.005, 0.0, 1.0)
+    spike = 8.0e4 * np.exp(-0.5 * ((t - t0) / sigma) ** 2)
+    ring = 5.0e4 * np.sin(2 * np.pi * (t - 0.46) / 0.003) * (t > 0.46)
+    # on the 10 kPa plateau the 90 kPa peak's half height is the spike's 35 kPa
+    width = 2 * sigma * math.sqrt(2 * math.log(8.0 / 3.5))
+    assert spheric2.pulse_width(t, plateau + spike, t0, 9.0e4) == pytest.approx(width, rel=0.01)
+    impulse = 8.0e4 * sigma * math.sqrt(2 * math.pi) / spheric2.LOAD_WINDOW    # 10 kPa over 10 ms
+    assert 1.0e4 < spheric2.running_peak(t, plateau + spike) <= 1.0e4 + 1.01 * impulse
+    assert spheric2.running_peak(t, plateau + ring) < 1.0e4 + 5.0e4 * 0.003 / (math.pi * spheric2.LOAD_WINDOW) + 1.0
+    H = {g: np.interp(t, data["t"], data[g]) for g in ("H1", "H2", "H3", "H4")}
+    m = spheric2.metrics(t, H, t, {"P1": plateau + spike}, data)
+    assert m["P1 impact pulse: width at half its peak, s"][0] == pytest.approx(width, rel=0.01)
+    coarse = t[::10]
+    m1 = spheric2.metrics(coarse, {g: v[::10] for g, v in H.items()}, coarse, {"P1": (plateau + spike)[::10]}, data)
+    assert not any("width" in k for k in m1) and any("running mean" in k for k in m1)
+
+
 def test_solitary_runup_duration():
     # a higher wave is faster: it needs less time, and every run covers generation and travel
     assert solitary_runup.t_end_for(0.3) < solitary_runup.t_end_for(0.05)
@@ -195,9 +218,10 @@ def test_dambreak2d_script_coarse(tmp_path):
 @slow
 def test_spheric2_script_smoke(tmp_path):
     assert spheric2.main(["--dp", "0.05", "--t-end", "0.01", "--out", str(tmp_path), "--quiet"]) == 0
-    t_h, H, t_p, P = spheric2.read_run(tmp_path / "spheric2" / "dp0.05")
+    t_h, H, t_p, P = spheric2.read_run(tmp_path / "spheric2" / "dp0.05_t0.01")
     assert H["H4"][0] == pytest.approx(0.55, abs=0.01) and H["H1"][0] == pytest.approx(0.0, abs=1e-6)
-    assert set(P) == {f"P{k}" for k in range(1, 9)}
+    assert {k for k in P if k.startswith("P")} == {f"P{k}" for k in range(1, 9)}
+    assert P["interval"] == pytest.approx(0.001, rel=0.05) and P["averaged"]
 
 
 @slow

@@ -120,6 +120,24 @@ def pulse_width(t, p, t_peak, p_peak):
 
 
 FINE_SAMPLES = 2.5e-4   # s: probe intervals this short resolve the impact pulse (its width row)
+LOAD_WINDOW = 0.01      # s: the running mean that leaves the load without the artificial acoustic band
+
+
+def running_mean(t, p, width=LOAD_WINDOW):
+    """(t, the mean of p over the `width` s centred on each sample; a dry NaN reads 0)."""
+    t, p = np.asarray(t, float), np.nan_to_num(np.asarray(p, float))
+    if len(t) < 2:
+        return t, p
+    k = max(1, int(round(width / float(np.median(np.diff(t))))))
+    return t, np.convolve(p, np.ones(k) / k, mode="same")
+
+
+def running_peak(t, p, window=PEAK_WINDOW, width=LOAD_WINDOW):
+    """The largest running mean of p(t) over `width` s inside the window: the impact load at time
+    scales longer than the weakly compressible water's acoustic ones (same for c0 and 2 c0)."""
+    t, m = running_mean(t, p, width)
+    sel = (t >= window[0]) & (t <= window[1])
+    return float(m[sel].max()) if sel.any() else float("nan")
 
 
 def metrics(t_h, H, t_p, P, data, phi=None):
@@ -148,6 +166,8 @@ def metrics(t_h, H, t_p, P, data, phi=None):
         # an acoustic pulse of the weakly compressible water lasts ~ 2h / c0 and rises ~ rho c0 u
         w = pulse_width(ts, ps, t_peak_sim, p_peak_sim)
         out["P1 impact pulse: width at half its peak, s"] = (w, None, w, None, None)
+    r_sim, r_exp = running_peak(ts, ps), running_peak(data["t"], data["P1"])
+    out[f"P1 peak of the {1000 * LOAD_WINDOW:.0f} ms running mean, Pa"] = (r_sim, r_exp, (r_sim - r_exp) / r_exp, None, None)
     # the impact's mean load and its ringing: each series over the IMPACT_WINDOW s after its own onset
     (m_sim, s_sim), (m_exp, s_exp) = impact_stats(ts, ps, on_sim), impact_stats(data["t"], data["P1"], on_exp)
     w = f"{1000 * IMPACT_WINDOW:.0f} ms after each series' onset"
@@ -237,17 +257,25 @@ def report(outputs: list[Path], figdir: Path) -> str:
              "friction. The peak is not aliasing: the run to 1 s with the 1 ms averaged probes (H200, commit 03b7305) "
              "peaks at 76 kPa as the instantaneous one did (78 kPa), and its averages ring (+76, +30, -33, +34, +21, "
              "-25 kPa, 1 ms apart, after the impact at 0.423 s), which the experiment's sensor does not show (a smooth "
-             "rise to a 10 kPa plateau). Nor is it the acoustic water hammer rho c0 u of the weakly compressible "
-             "water, which would double with c0: the runs to 0.6 s with c0 = 32.8 and 65.6 m/s (H100, commit 2928d81, "
-             "rows dp0.0125_t0.6_c0_*) peak at 78 and 87 kPa (+11 %), with the same mean over the first 30 ms (13.2 "
-             "and 13.0 kPa) and a ringing (standard deviation) that falls only from 20.4 to 16.0 kPa; the onset moves "
-             "5 ms later at the higher c0. Resolution moves the onset, not the peak: at dp = 0.008 (2.06 M particles, "
-             "H100) the onset lag falls from 26 to 21 ms (the first fluid in the kernel from 22 to 20 ms) and the "
-             "peak stays at 73 kPa. The spike therefore does not scale as an acoustic pressure; a likely source, "
-             "not yet tested, is the first particles of the tongue hitting the wall particles at the probe (dynamic "
-             "no-slip walls here), to be checked against the boundary model, the probe's distance from the face "
-             "and the density diffusion. The rows 'P1 mean' and 'P1 standard deviation' over the first 30 ms "
-             "after each series' onset separate the impact's mean load from that ringing.", ""]
+             "rise to a 10 kPa plateau). It is the weakly compressible water's acoustic response in the first dp at "
+             "the face. Sampled at every time step (0.11 ms averages, row dp0.0125_t0.6_fast, H100, commit ffae428), "
+             "the impact is a pulse 1.8 ms wide (at half height) to 84 kPa, then a ringing between -41 and +62 kPa "
+             "with a period of about 3.3 ms; at c0 = 65.6 m/s (row *_fast_c0_65.6) the pulse is 1.4 ms wide, peaks at "
+             "105 kPa, and the ringing's period is about 1.8 ms, half as long, as an acoustic mode's is. (The earlier "
+             "c0 test with 1 ms averages, rows dp0.0125_t0.6_c0_*, could not see that: a pulse shorter than the sample "
+             "keeps its 1 ms mean when it is taller and shorter.) With the probe 2 dp from the face (row *_probe2dp) "
+             "the peak halves, to 43 kPa, and so does the ringing (s.d. 11.7 kPa against 21), while the mean over the "
+             "first 30 ms stays at 13.0 kPa. The peak of 1 ms samples therefore measures the model's artificial "
+             "acoustics at the wall, which neither the boundary model (mDBC, row *_mdbc: 72 kPa) nor free-slip walls "
+             "(90 kPa) remove; Fourtakas' density diffusion lowers it to 52 kPa. The load at time scales longer than "
+             "that acoustics (row 'P1 peak of the 10 ms running mean') is the same within 10 % at c0 and 2 c0, at 1 and "
+             "2 dp from the face, and at dp = 0.0125 and 0.008 (17.7-19.4 kPa), and 75-90 % above the experiment's "
+             "10.1 kPa; mDBC and free-slip walls raise it (27 and 28 kPa), Fourtakas' diffusion lowers it (16 kPa). "
+             "That excess of the impact's load at P1 (z = 0.021 m, in the tongue next to the bed), not the spike, is "
+             "what stands between gsph and the peak target. Resolution moves the onset: at dp = 0.008 (2.06 M "
+             "particles, H100) the onset lag falls from 26 to 21 ms (the first fluid in the kernel from 22 to 20 ms); "
+             "mDBC delays it to 33 ms, free-slip walls bring it to 24 ms. The rows 'P1 mean' and 'P1 standard deviation' over the "
+             "first 30 ms after each series' onset separate the impact's mean load from the ringing.", ""]
     table = ["| run | dp (m) | particles | simulated (s) | steps | wall (s) | particle-steps | machine | metric | gsph | experiment | error | target | |",
              "|" + "---|" * 14]
     # the 0-6 s plots: the finest run that covers (nearly) the whole 6 s, else the finest
@@ -305,18 +333,22 @@ def report(outputs: list[Path], figdir: Path) -> str:
     fig.tight_layout()
     fig.savefig(figdir / "spheric2_pressures.png", dpi=100)
     plt.close(fig)
-    fig, ax = plt.subplots(figsize=(10, 4))
-    ax.plot(data["t"], data["P1"], "k-", lw=1.0, label="experiment")
-    for d in runs:
-        _, _, t_p1, P1 = read_run(d)
-        ax.plot(*sensor_series(t_p1, P1["P1"]), lw=0.8, label=f"gsph {common.read_run(d)['label']} "
-                f"({probe_kind(P1)})")
-    ax.set_xlim(0.3, 0.8)
-    ax.set_ylim(-5000, 25000)
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel("P1 (Pa)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
+    fig, axes = plt.subplots(2, 1, figsize=(10, 7.5), sharex=True)
+    for ax, smooth in zip(axes, (False, True)):
+        te, pe = running_mean(data["t"], data["P1"]) if smooth else (data["t"], data["P1"])
+        ax.plot(te, pe, "k-", lw=1.2, label="experiment")
+        for d in runs:
+            _, _, t_p1, P1 = read_run(d)
+            ts1, ps1 = sensor_series(t_p1, P1["P1"])
+            ax.plot(*(running_mean(ts1, ps1) if smooth else (ts1, ps1)), lw=0.8,
+                    label=f"gsph {common.read_run(d)['label']} ({probe_kind(P1)})")
+        ax.set_ylim(-5000, 30000 if smooth else 25000)
+        ax.set_ylabel("P1 (Pa)")
+        ax.set_title(f"{1000 * LOAD_WINDOW:.0f} ms running mean" if smooth else "as sampled", fontsize=9)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=6, ncol=2)
+    axes[1].set_xlim(0.3, 0.8)
+    axes[1].set_xlabel("t (s)")
     fig.tight_layout()
     fig.savefig(figdir / "spheric2_p1.png", dpi=100)
     plt.close(fig)
