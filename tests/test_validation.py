@@ -14,6 +14,7 @@ from conftest import ROOT
 
 sys.path.insert(0, str(ROOT / "validation"))
 import dambreak2d  # noqa: E402
+import report  # noqa: E402
 import solitary_runup  # noqa: E402
 import spheric2  # noqa: E402
 import wave_setup  # noqa: E402
@@ -150,6 +151,10 @@ def test_wave_setup_analysis_on_synthetic_profile():
     surf = wet & (x > a["x_b"])
     half[surf] = th["eta_b"] + 0.5 * (half[surf] - th["eta_b"])
     assert wave_setup.analyse(x, half, eta_var, dp)["slope"] == pytest.approx(0.5 * a["slope_theory"], rel=1e-3)
+    assert a["breaks_on_beach"]
+    # a wave that only decays along the flume (highest at the paddle, gentle on the beach) has no break point
+    decayed = 0.06 * np.exp(-0.2 * x)
+    assert not wave_setup.analyse(x, eta_mean, (decayed / (2 * math.sqrt(2))) ** 2, dp)["breaks_on_beach"]
 
 
 def test_spheric2_metrics_synthetic():
@@ -211,8 +216,14 @@ def test_dambreak2d_script_coarse(tmp_path):
     # the wet-bed front and the farthest particle agree within a few dp
     z_wet = np.interp(fr["T"], fr["T_wet"], fr["x_wet"])
     assert np.all(np.abs(z_wet - fr["x_max"])[fr["T"] < 3.0] < 3.0 / 12)
-    text = dambreak2d.report([tmp_path], tmp_path / "fig")
-    assert "| a12 | a/12 |" in text and (tmp_path / "fig" / "dambreak2d_front.png").stat().st_size > 10000
+    text = report.build([tmp_path], tmp_path / "validation.md")
+    assert "| a12 | a/12 |" in text and (tmp_path / "validation" / "dambreak2d_front.png").stat().st_size > 10000
+    # the targets at a glance: the dam break's 5 % at its finest (here only) run, with its verdict
+    worst = max(np.max(np.abs(V.errors_at(arr[:, 0], arr[:, 1], fr["T"], fr["x_max"], (1.0, 3.0))[1]))
+                for arr in data.values())
+    row = next(line for line in text.splitlines() if line.startswith("| 2D dam break | front within 5%"))
+    assert f"a12: largest error {100 * worst:.1f} %" in row and row.endswith("| pass |" if worst <= 0.05 else "| FAIL |")
+    assert text.index("## Targets at a glance") < text.index("## 2D dam break")
 
 
 @slow

@@ -102,3 +102,15 @@ def find_runs(outputs, case: str, marker: str = "run.json") -> list[Path]:
     if isinstance(outputs, (str, Path)):
         outputs = [outputs]
     return [d for out in outputs for d in sorted((Path(out) / case).glob("*")) if (d / marker).exists()]
+
+
+# ------------------------------------------------------------------ targets at a glance
+# Each section's report() records here the verdict of every issue-9 target it measures, so that
+# validation/report.py can put them in one table above the sections (reset before each build).
+VERDICTS: list[tuple[str, str, str, str]] = []
+
+
+def verdict(case: str, target: str, result: str, passed: bool | None):
+    """Record one target's result; passed None: a comparison the issue sets no number for."""
+    VERDICTS.append((case, target, result, "-" if passed is None else ("pass" if passed else "FAIL")))
+

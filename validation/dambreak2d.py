@@ -277,6 +277,9 @@ def report(outputs: list[Path], figdir: Path) -> str:
     if finest_default is not None:
         rms, mx, s, rms_s = summary[(finest_default, "x_max")]
         verdict = "meets" if mx <= TARGET else "misses"
+        common.verdict("2D dam break", f"front within {TARGET:.0%} for {WINDOW[0]:g} <= T <= {WINDOW[1]:g} at the "
+                       "finest resolution", f"{finest_default}: largest error {100 * mx:.1f} % (RMS {100 * rms:.1f} %); "
+                       f"delayed by dT = {-s:.3f}: RMS {100 * rms_s:.1f} %", mx <= TARGET)
         lines += [f"At the finest default run ({finest_default}) the farthest-particle front {verdict} the {TARGET:.0%} "
                   f"target: largest error {100 * mx:.1f} % (RMS {100 * rms:.1f} %) over the three data sets for "
                   f"{WINDOW[0]:g} <= T <= {WINDOW[1]:g}. Delaying the computed curve by dT = {-s:.3f} "

@@ -40,13 +40,20 @@ def build(outputs: list[Path], doc: Path, note: str = "") -> str:
              "compilation and output, particle-steps = particles x steps. Targets are the ones of issue 9.", ""]
     if note:
         parts += [note, ""]
-    missing = []
+    missing, sections = [], []
+    common.VERDICTS.clear()
     for title, mod, cmd in SECTIONS:
         text = mod.report(outputs, figdir)
         if text:
-            parts.append(text)
+            sections.append(text)
         else:
             missing.append(f"- {title}: no run found (`{cmd}`)")
+    if common.VERDICTS:
+        parts += ["## Targets at a glance", "",
+                  "Each target of issue 9 at the finest run that measures it (the sections below give every run):", "",
+                  "| case | target | result | |", "|---|---|---|---|",
+                  *(f"| {c} | {t} | {r} | {v} |" for c, t, r, v in common.VERDICTS), ""]
+    parts += sections
     if missing:
         parts += ["## Not run yet", "", *missing, ""]
     text = "\n".join(parts)

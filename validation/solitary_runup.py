@@ -120,7 +120,7 @@ def report(outputs: list[Path], figdir: Path) -> str:
     hh = np.logspace(-2.2, np.log10(0.5), 100)
     ax.loglog(hh, synolakis_runup(hh, COT), "k-", label="2.831 sqrt(cot b) (H/d)^1.25 (non-breaking)")
     ax.axvline(hb, color="0.5", ls=":", label=f"breaking on run-up, H/d = {hb:.3f}")
-    markers = {}
+    markers, finest = {}, {}   # finest: H/d -> [(dp/d, label, R/d)] of the finest runs that reached their end
     for d in runs:
         info = common.read_run(d)
         H_toe, rmax, t, ru = read_run(d)
@@ -135,6 +135,12 @@ def report(outputs: list[Path], figdir: Path) -> str:
                      f"{info['steps']} | {info['wall_s']:.0f} | {info['particle_steps']:.3g} | {info['machine']} | {Hn:g} | "
                      f"{H_toe:.3f} | {rmax['R_1dp']:.3f} | {rmax['R_2dp']:.3f} | {rest:.3f} | {law:.3f} | "
                      f"{100 * (rmax['R_1dp'] - law) / law:+.0f} % |")
+        if reached:
+            best = finest.setdefault(Hn, [])
+            if not best or info["dp_over_d"] < best[0][0]:
+                best[:] = []
+            if not best or info["dp_over_d"] == best[0][0]:
+                best.append((info["dp_over_d"], info["label"] + note, rmax["R_1dp"]))
         key = info["dp_over_d"]
         if key not in markers:
             markers[key] = "os^vD"[len(markers) % 5]
@@ -158,6 +164,9 @@ def report(outputs: list[Path], figdir: Path) -> str:
     figdir.mkdir(parents=True, exist_ok=True)
     fig.savefig(figdir / "solitary_runup.png", dpi=110)
     plt.close(fig)
+    common.verdict("solitary run-up", "R/d against H/d, 0.01-0.3, with the non-breaking law and the breaking regime",
+                   "; ".join(f"H/d {Hn:g}: " + ", ".join(f"{lbl} R/d {r:.3f}" for _, lbl, r in finest[Hn])
+                             + f" (law {float(synolakis_runup(Hn, COT)):.3f})" for Hn in sorted(finest)), None)
     lines += ["![run-up](validation/solitary_runup.png)", "", *table, "",
               "R/d at rest: what the run-up line reads on the still water before the wave arrives (the bias of the "
               "wet-column threshold at this dp). At dp = d/10 the wave loses height on its way (see H/d at the toe) and "

@@ -13,6 +13,7 @@ A CPU smoke test: --dp 0.05 --t-end 0.01.
 
 from __future__ import annotations
 
+import re
 import sys
 from pathlib import Path
 
@@ -163,7 +164,7 @@ def metrics(t_h, H, t_p, P, data, phi=None):
     out[f"P1 peak in {PEAK_WINDOW[0]}-{PEAK_WINDOW[1]} s, Pa"] = (p_peak_sim, p_peak_exp, rel, PEAK_TARGET,
                                                                  abs(rel) <= PEAK_TARGET)
     if len(ts) > 1 and np.median(np.diff(ts)) <= FINE_SAMPLES:
-        # an acoustic pulse of the weakly compressible water lasts ~ 2h / c0 and rises ~ rho c0 u
+        # samples this fine resolve the impact pulse: its width against c0 tells acoustics from load
         w = pulse_width(ts, ps, t_peak_sim, p_peak_sim)
         out["P1 impact pulse: width at half its peak, s"] = (w, None, w, None, None)
     r_sim, r_exp = running_peak(ts, ps), running_peak(data["t"], data["P1"])
@@ -258,7 +259,7 @@ def report(outputs: list[Path], figdir: Path) -> str:
              "peaks at 76 kPa as the instantaneous one did (78 kPa), and its averages ring (+76, +30, -33, +34, +21, "
              "-25 kPa, 1 ms apart, after the impact at 0.423 s), which the experiment's sensor does not show (a smooth "
              "rise to a 10 kPa plateau). It is the weakly compressible water's acoustic response in the first dp at "
-             "the face. Sampled at every time step (0.11 ms averages, row dp0.0125_t0.6_fast, H100, commit ffae428), "
+             "the face. Sampled at every time step (0.11 ms averages, row dp0.0125_t0.6_fast, H100, commit 38c4d62), "
              "the impact is a pulse 1.8 ms wide (at half height) to 84 kPa, then a ringing between -41 and +62 kPa "
              "with a period of about 3.3 ms; at c0 = 65.6 m/s (row *_fast_c0_65.6) the pulse is 1.4 ms wide, peaks at "
              "105 kPa, and the ringing's period is about 1.8 ms, half as long, as an acoustic mode's is. (The earlier "
@@ -274,17 +275,28 @@ def report(outputs: list[Path], figdir: Path) -> str:
              "That excess of the impact's load at P1 (z = 0.021 m, in the tongue next to the bed), not the spike, is "
              "what stands between gsph and the peak target. Resolution moves the onset: at dp = 0.008 (2.06 M "
              "particles, H100) the onset lag falls from 26 to 21 ms (the first fluid in the kernel from 22 to 20 ms); "
-             "mDBC delays it to 33 ms, free-slip walls bring it to 24 ms. The rows 'P1 mean' and 'P1 standard deviation' over the "
-             "first 30 ms after each series' onset separate the impact's mean load from the ringing.", ""]
+             "mDBC delays it to 33 ms, free-slip walls bring it to 24 ms. The rows 'P1 mean' and 'P1 standard "
+             "deviation' over the first 30 ms after each series' onset separate the impact's mean load from the "
+             "ringing.", ""]
     table = ["| run | dp (m) | particles | simulated (s) | steps | wall (s) | particle-steps | machine | metric | gsph | experiment | error | target | |",
              "|" + "---|" * 14]
     # the 0-6 s plots: the finest run that covers (nearly) the whole 6 s, else the finest
     finest = max(runs, key=lambda d: (common.read_run(d)["t_end"] >= 5.5, -common.read_run(d)["dp"]))
+    at_a_glance = {}   # target -> (dp, label, metric name, row, probe kind) of the finest default run (no tag)
     for d in runs:
         info = common.read_run(d)
         t_h, H, t_p, P = read_run(d)
         probe = probe_kind(P)
-        for name, (val, ref, err, target, ok) in metrics(t_h, H, t_p, P, data, P["phi"]["P1"]).items():
+        rows = metrics(t_h, H, t_p, P, data, P["phi"]["P1"])
+        default = re.fullmatch(r"dp[0-9.]+(_t[0-9.]+)?", info["label"]) is not None
+        for name, row in rows.items():
+            # the heights over the whole 6 s (the longest default run), P1 at the finest default run
+            whole = not name.startswith("H") or info["t_end"] >= 5.5
+            if default and whole and row[3] is not None:
+                key = re.match(r"(H\d RMS error|P1 onset|P1 peak)", name).group(1)
+                if key not in at_a_glance or info["dp"] < at_a_glance[key][0]:
+                    at_a_glance[key] = (info["dp"], info["label"], name, row, probe)
+        for name, (val, ref, err, target, ok) in rows.items():
             tgt = "" if target is None else target
             if name.startswith("H") and "RMS" in name:
                 cells = f"{val:.4f} m | - | {err:.4f} m | <= {tgt} m"
@@ -302,6 +314,15 @@ def report(outputs: list[Path], figdir: Path) -> str:
             table.append(f"| {info['label']} | {info['dp']:g} | {info['n_particles']} | {info['t_end']:.3g} | {info['steps']} | "
                          f"{info['wall_s']:.0f} | {info['particle_steps']:.3g} | {info['machine']} | {name} | {cells} | "
                          f"{verdict} |")
+    for key, (dp, label, name, (val, ref, err, target, ok), probe) in at_a_glance.items():
+        if name.startswith("H"):
+            result, tgt = f"{val:.4f} m", f"{key} <= {target} m"
+        elif name.endswith(", s"):
+            result, tgt = f"{err:+.4f} s", f"{key} within {target} s"
+        else:
+            result, tgt = f"{val / 1000:.1f} kPa against {ref / 1000:.1f} ({100 * err:+.0f} %)", f"{key} within {100 * target:.0f} %"
+        where = re.search(r"\((.*)\)", name).group(1) if name.startswith("H") else f"probe: {probe}"
+        common.verdict("SPHERIC test 2", tgt, f"{label} ({where}): {result}", ok)
     t_h, H, t_p, P = read_run(finest)
     label = common.read_run(finest)["label"]
     fig, axes = plt.subplots(2, 2, figsize=(12, 6.5), sharex=True)

@@ -26,6 +26,7 @@ DEPTH = 0.45
 X_TOE = 2.0
 COT = 13.5
 PERIOD = 1.2
+BREAKER_MIN = 0.4   # a breaker index this low is a wave that has not broken (plane beaches: ~0.6-1.2)
 
 
 def still_depth(x):
@@ -68,6 +69,9 @@ def analyse(x, eta_mean, eta_var, dp, period=PERIOD):
     eta_b = float(np.interp(xb, x[wet], eta_mean[wet]))
     out = {"x": x, "h": h, "H": H, "wet": wet, "theory_x": x[wet], "theory_eta": th["eta"], **th}
     out["gamma_measured"] = th["H_b"] / (hb + eta_b)
+    # the highest wave on the beach and steep for its depth: a break point; else the wave decayed
+    # along the flume faster than it shoaled, and the comparison is not one of a breaking wave
+    out["breaks_on_beach"] = bool(xb > X_TOE and out["gamma_measured"] >= BREAKER_MIN)
     out["setdown_min"] = float(np.nanmin(eta_mean[pre])) if pre.any() else np.nan
     out["setdown_theory_min"] = float(np.nanmin(th["eta"][x[wet] <= xb]))
     out["setdown_hb_gamma_16"] = -th["H_b"] * out["gamma_measured"] / 16.0
@@ -105,6 +109,7 @@ def report(outputs: list[Path], figdir: Path) -> str:
              "x_b (m) | H_b (m) | gamma_b | max set-down gsph / theory / -H_b gamma/16 (mm) | setup slope gsph / theory | "
              "shoreline setup gsph / theory (mm) |", "|" + "---|" * 15]
     fig, (ax, ax2) = plt.subplots(2, 1, figsize=(11, 7.5), sharex=True)
+    breaking = []   # (dp, label, analysis) of the runs whose wave breaks on the beach
     for k, d in enumerate(runs):
         info = common.read_run(d)
         with xr.open_dataset(d / "mean.nc") as m:
@@ -120,8 +125,11 @@ def report(outputs: list[Path], figdir: Path) -> str:
                          + " | ".join(["stopped before the mean's start (12 s): no mean"] + [""] * 5) + " |")
             continue
         a = analyse(x, em, ev, info["dp"])
+        if a["breaks_on_beach"]:
+            breaking.append((info["dp"], info["label"], a))
         table.append(f"| {info['label']} | {info['dp']:g} | {info['n_particles']} | {info['t_end']:.3g} | {avg:.3g} | {info['steps']} | "
-                     f"{info['wall_s']:.0f} | {info['particle_steps']:.3g} | {info['machine']} | {a['x_b']:.2f} | {a['H_b']:.4f} | "
+                     f"{info['wall_s']:.0f} | {info['particle_steps']:.3g} | {info['machine']} | {a['x_b']:.2f}"
+                     f"{'' if a['breaks_on_beach'] else ' (no break on the beach)'} | {a['H_b']:.4f} | "
                      f"{a['gamma_measured']:.2f} | {1e3 * a['setdown_min']:.1f} / {1e3 * a['setdown_theory_min']:.1f} / "
                      f"{1e3 * a['setdown_hb_gamma_16']:.1f} | {a['slope']:.4f} / {a['slope_theory']:.4f} | "
                      f"{1e3 * a['shoreline_setup_measured']:.1f} / {1e3 * a['shoreline_setup']:.1f} |")
@@ -145,7 +153,21 @@ def report(outputs: list[Path], figdir: Path) -> str:
     figdir.mkdir(parents=True, exist_ok=True)
     fig.savefig(figdir / "wave_setup.png", dpi=110)
     plt.close(fig)
-    lines += ["![setup](validation/wave_setup.png)", "", *table, ""]
+    if breaking:
+        dp, lbl, a = min(breaking, key=lambda b: b[0])
+        result = (f"{lbl}: gamma_b {a['gamma_measured']:.2f}, setup slope {a['slope']:.4f} against {a['slope_theory']:.4f}, "
+                  f"shoreline setup {1e3 * a['shoreline_setup_measured']:.1f} against {1e3 * a['shoreline_setup']:.1f} mm")
+    else:
+        result = f"no run's wave breaks on the beach (finest dp {min(common.read_run(d)['dp'] for d in runs):g} m)"
+    common.verdict("wave setup", "set-down and surf-zone setup against radiation-stress theory, the break point",
+                   result, None)
+    lines += ["![setup](validation/wave_setup.png)", "", *table, "",
+              f"No break on the beach: the highest wave stands before the toe (x = {X_TOE:g} m) or its breaker index "
+              f"is under {BREAKER_MIN:g} (breaking waves on plane beaches: about 0.6-1.2). The wave then lost height along "
+              "the flume faster than it shoaled, which it does at a few particles per wave height (H/dp = 3 at "
+              "dp = 0.02, 3.8 at 1/64: docs/scenes.md, 'Wave generation accuracy'), and the row compares no breaking "
+              "wave with the theory: its set-down, setup and shoreline numbers are not a validation. The next test is "
+              "a finer run, dp = 0.01 (H/dp = 6; `DO=long bash benchmarks/gpu_session6.sh`).", ""]
     return "\n".join(lines)
 
 

@@ -175,6 +175,7 @@ def report(outputs: list[Path], figdir: Path) -> str:
     khs = np.linspace(0.3, 3.3, 100)
     axs[0].plot(khs, [biesel_piston(q) for q in khs], "k-", label="Biesel piston")
     axs[0].plot(khs, [biesel_flap(q) for q in khs], "k--", label="Biesel flap")
+    finest = {}   # (kind, kh) -> (n, label, analysis): the targets at the finest run of each wave
     for d in runs:
         info = common.read_run(d)
         with xr.open_dataset(d / "transect.nc") as tr:
@@ -182,6 +183,8 @@ def report(outputs: list[Path], figdir: Path) -> str:
             x = np.asarray(tr["x"].values, float)
             eta = np.asarray(tr["eta"].values, float)
         r = analyse(t, x, eta, info)
+        if (info["kind"], info["kh"]) not in finest or info["n"] > finest[(info["kind"], info["kh"])][0]:
+            finest[(info["kind"], info["kh"])] = (info["n"], info["label"], r)
         reached = info["t_end"] >= info["window"][1] - 1e-3
         note = "" if reached else f" (stopped at t = {info['t_end']:.3g} s)"
         table.append(f"| {info['label']}{note} | {info['kh']:g} | {info['H'] / info['depth']:.2g} | "
@@ -216,6 +219,15 @@ def report(outputs: list[Path], figdir: Path) -> str:
     figdir.mkdir(parents=True, exist_ok=True)
     fig.savefig(figdir / "wavemaker.png", dpi=110)
     plt.close(fig)
+    for what, key, tol in (("height 2 a0 / H within 5 % of Biesel's", "a0_ratio", 0.05),
+                           ("wavenumber within 2 % of the linear dispersion relation", "k_ratio", 0.02)):
+        errs = {lbl: r[key] - 1.0 for _, lbl, r in finest.values()}
+        worst = max(errs, key=lambda lbl: abs(errs[lbl]))
+        ok = sum(abs(e) <= tol for e in errs.values())
+        kh = sorted({kh for _, kh in finest})
+        common.verdict("regular waves", f"{what}, kh {kh[0]:g}-{kh[-1]:g}",
+                       f"{ok} of {len(errs)} waves (piston and flap, the finest run of each); worst {worst} "
+                       f"{100 * errs[worst]:+.1f} %", ok == len(errs))
     lines += ["![wavemaker](validation/wavemaker.png)", "", *table, "",
               "k / k_Stokes uses the mean measured first-harmonic amplitude; mean height along / H is the first "
               "harmonic averaged over the transect (2 d to 2 d + one wavelength, at least 1 m), which the numerical "
