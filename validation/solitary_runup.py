@@ -176,7 +176,11 @@ def report(outputs: list[Path], figdir: Path) -> str:
               "no viscous force between the fluid and the beach) runs up to R/d = 0.142 against 0.077 with the "
               "default no-slip walls (1 dp threshold; 0.128 against 0.116 at 2 dp), and at H/d = 0.3 to 0.324 "
               "against 0.234 (2 dp: 0.285 against 0.191). The no-slip beach brakes the thin tongue over its whole "
-              "length; the GPU runs at d/25 and d/30 above are no-slip.", ""]
+              "length; the GPU runs at d/25 and d/30 above are no-slip. With free-slip walls (CPU, out/runup_cpu8 and "
+              "out/runup_cpu9) the run-up at H/d = 0.3 grows with resolution, R/d = 0.324, 0.417 and 0.509 at d/10, d/15 "
+              "and d/25 (no-slip at d/25: 0.304), and at H/d = 0.1 it settles, 0.142, 0.143 and 0.151 (no-slip at "
+              "d/25: 0.094). The 2 dp threshold reads much less at d/25 (0.223 and 0.105): the tongue at the "
+              "maximum is one or two particles thick, so R/d at 1 dp is the run-up of that tongue.", ""]
     return "\n".join(lines)
 
 
