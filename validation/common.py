@@ -113,4 +113,3 @@ VERDICTS: list[tuple[str, str, str, str]] = []
 def verdict(case: str, target: str, result: str, passed: bool | None):
     """Record one target's result; passed None: a comparison the issue sets no number for."""
     VERDICTS.append((case, target, result, "-" if passed is None else ("pass" if passed else "FAIL")))
-

@@ -144,17 +144,20 @@ def report(outputs: list[Path], figdir: Path) -> str:
         key = info["dp_over_d"]
         if key not in markers:
             markers[key] = "os^vD"[len(markers) % 5]
-        lbl = f"gsph dp = d/{1 / key:.0f}"
-        ax.loglog([Hn], [rmax["R_1dp"]], markers[key], color="C0", mfc="none",
-                  label=lbl if lbl not in ax.get_legend_handles_labels()[1] else None)
-        ax.loglog([H_toe], [rmax["R_1dp"]], markers[key], color="C1", ms=4,
-                  label=(lbl + ", H at toe") if (lbl + ", H at toe") not in ax.get_legend_handles_labels()[1] else None)
+        # the maximum only of the runs that reached their end (a stopped one may not have met the beach)
+        free = "free-slip" in note
+        lbl = f"gsph dp = d/{1 / key:.0f}" + (" free-slip" if free else "")
+        if reached:
+            ax.loglog([Hn], [rmax["R_1dp"]], markers[key], color="C2" if free else "C0", mfc="none",
+                      label=lbl if lbl not in ax.get_legend_handles_labels()[1] else None)
+            ax.loglog([H_toe], [rmax["R_1dp"]], markers[key], color="C3" if free else "C1", ms=4,
+                      label=(lbl + ", H at toe") if (lbl + ", H at toe") not in ax.get_legend_handles_labels()[1] else None)
         ax2.plot(t, ru["R_1dp"], label=f"{info['label']}{' free-slip' if 'free-slip' in note and 'free_slip' not in info['label'] else ''} (1 dp)")
     ax.set_xlabel("H/d")
     ax.set_ylabel("R/d")
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=7)
-    ax.set_title("maximum run-up")
+    ax.set_title("maximum run-up (runs that reached their end)")
     ax2.set_xlabel("t (s)")
     ax2.set_ylabel("run-up / d")
     ax2.grid(alpha=0.3)
