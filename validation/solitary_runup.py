@@ -182,7 +182,8 @@ def report(outputs: list[Path], figdir: Path) -> str:
               "length; the GPU runs at d/25 and d/30 above are no-slip. With free-slip walls (CPU, out/runup_cpu8 and "
               "out/runup_cpu9) the run-up at H/d = 0.3 grows with resolution, R/d = 0.324, 0.417 and 0.509 at d/10, d/15 "
               "and d/25 (no-slip at d/25: 0.304), and at H/d = 0.1 it settles, 0.142, 0.143 and 0.151 (no-slip at "
-              "d/25: 0.094). The 2 dp threshold reads much less at d/25 (0.223 and 0.105): the tongue at the "
+              "d/25: 0.094). No-slip at d/15 gives 0.274 and 0.094: the free-slip run-up is 1.5 times the no-slip one "
+              "at both heights. The 2 dp threshold reads much less at d/25 (0.223 and 0.105): the tongue at the "
               "maximum is one or two particles thick, so R/d at 1 dp is the run-up of that tongue.", ""]
     return "\n".join(lines)
 
