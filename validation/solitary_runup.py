@@ -120,7 +120,7 @@ def report(outputs: list[Path], figdir: Path) -> str:
     hh = np.logspace(-2.2, np.log10(0.5), 100)
     ax.loglog(hh, synolakis_runup(hh, COT), "k-", label="2.831 sqrt(cot b) (H/d)^1.25 (non-breaking)")
     ax.axvline(hb, color="0.5", ls=":", label=f"breaking on run-up, H/d = {hb:.3f}")
-    markers, finest = {}, {}   # finest: H/d -> [(dp/d, label, R/d)] of the finest runs that reached their end
+    markers, reached_runs = {}, []   # (H/d, dp/d, label, R/d) of the runs that reached their end
     for d in runs:
         info = common.read_run(d)
         H_toe, rmax, t, ru = read_run(d)
@@ -136,11 +136,7 @@ def report(outputs: list[Path], figdir: Path) -> str:
                      f"{H_toe:.3f} | {rmax['R_1dp']:.3f} | {rmax['R_2dp']:.3f} | {rest:.3f} | {law:.3f} | "
                      f"{100 * (rmax['R_1dp'] - law) / law:+.0f} % |")
         if reached:
-            best = finest.setdefault(Hn, [])
-            if not best or info["dp_over_d"] < best[0][0]:
-                best[:] = []
-            if not best or info["dp_over_d"] == best[0][0]:
-                best.append((info["dp_over_d"], info["label"] + note, rmax["R_1dp"]))
+            reached_runs.append((Hn, info["dp_over_d"], info["label"] + note, rmax["R_1dp"]))
         key = info["dp_over_d"]
         if key not in markers:
             markers[key] = "os^vD"[len(markers) % 5]
@@ -152,7 +148,7 @@ def report(outputs: list[Path], figdir: Path) -> str:
                       label=lbl if lbl not in ax.get_legend_handles_labels()[1] else None)
             ax.loglog([H_toe], [rmax["R_1dp"]], markers[key], color="C3" if free else "C1", ms=4,
                       label=(lbl + ", H at toe") if (lbl + ", H at toe") not in ax.get_legend_handles_labels()[1] else None)
-        ax2.plot(t, ru["R_1dp"], label=f"{info['label']}{' free-slip' if 'free-slip' in note and 'free_slip' not in info['label'] else ''} (1 dp)")
+        ax2.plot(t, ru["R_1dp"], label=f"{info['label']}{' free-slip' if free and 'free_slip' not in info['label'] else ''} (1 dp)")
     ax.set_xlabel("H/d")
     ax.set_ylabel("R/d")
     ax.grid(alpha=0.3, which="both")
@@ -167,9 +163,12 @@ def report(outputs: list[Path], figdir: Path) -> str:
     figdir.mkdir(parents=True, exist_ok=True)
     fig.savefig(figdir / "solitary_runup.png", dpi=110)
     plt.close(fig)
+    heights = sorted({r[0] for r in reached_runs})
+    finest = {Hn: min(r[1] for r in reached_runs if r[0] == Hn) for Hn in heights}   # every run at that dp
     common.verdict("solitary run-up", "R/d against H/d, 0.01-0.3, with the non-breaking law and the breaking regime",
-                   "; ".join(f"H/d {Hn:g}: " + ", ".join(f"{lbl} R/d {r:.3f}" for _, lbl, r in finest[Hn])
-                             + f" (law {float(synolakis_runup(Hn, COT)):.3f})" for Hn in sorted(finest)), None)
+                   "; ".join(f"H/d {Hn:g}: " + ", ".join(f"{lbl} R/d {r:.3f}" for h, dp, lbl, r in reached_runs
+                                                          if h == Hn and dp == finest[Hn])
+                             + f" (law {float(synolakis_runup(Hn, COT)):.3f})" for Hn in heights), None)
     lines += ["![run-up](validation/solitary_runup.png)", "", *table, "",
               "R/d at rest: what the run-up line reads on the still water before the wave arrives (the bias of the "
               "wet-column threshold at this dp). At dp = d/10 the wave loses height on its way (see H/d at the toe) and "

@@ -282,17 +282,17 @@ def report(outputs: list[Path], figdir: Path) -> str:
              "|" + "---|" * 14]
     # the 0-6 s plots: the finest run that covers (nearly) the whole 6 s, else the finest
     finest = max(runs, key=lambda d: (common.read_run(d)["t_end"] >= 5.5, -common.read_run(d)["dp"]))
+    series = {d: read_run(d) for d in runs}   # each run's files read once (table and plots)
     at_a_glance = {}   # target -> (dp, label, metric name, row, probe kind) of the finest default run (no tag)
     for d in runs:
         info = common.read_run(d)
-        t_h, H, t_p, P = read_run(d)
+        t_h, H, t_p, P = series[d]
         probe = probe_kind(P)
         rows = metrics(t_h, H, t_p, P, data, P["phi"]["P1"])
         default = re.fullmatch(r"dp[0-9.]+(_t[0-9.]+)?", info["label"]) is not None
         for name, row in rows.items():
             # the heights over the whole 6 s (the longest default run), P1 at the finest default run
-            whole = not name.startswith("H") or info["t_end"] >= 5.5
-            if default and whole and row[3] is not None:
+            if default and row[3] is not None and (name.startswith("P1") or info["t_end"] >= 5.5):
                 key = re.match(r"(H\d RMS error|P1 onset|P1 peak)", name).group(1)
                 if key not in at_a_glance or info["dp"] < at_a_glance[key][0]:
                     at_a_glance[key] = (info["dp"], info["label"], name, row, probe)
@@ -323,7 +323,7 @@ def report(outputs: list[Path], figdir: Path) -> str:
             result, tgt = f"{val / 1000:.1f} kPa against {ref / 1000:.1f} ({100 * err:+.0f} %)", f"{key} within {100 * target:.0f} %"
         where = re.search(r"\((.*)\)", name).group(1) if name.startswith("H") else f"probe: {probe}"
         common.verdict("SPHERIC test 2", tgt, f"{label} ({where}): {result}", ok)
-    t_h, H, t_p, P = read_run(finest)
+    t_h, H, t_p, P = series[finest]
     label = common.read_run(finest)["label"]
     fig, axes = plt.subplots(2, 2, figsize=(12, 6.5), sharex=True)
     for ax, g in zip(axes.ravel(), ("H1", "H2", "H3", "H4")):
@@ -359,7 +359,7 @@ def report(outputs: list[Path], figdir: Path) -> str:
         te, pe = running_mean(data["t"], data["P1"]) if smooth else (data["t"], data["P1"])
         ax.plot(te, pe, "k-", lw=1.2, label="experiment")
         for d in runs:
-            _, _, t_p1, P1 = read_run(d)
+            _, _, t_p1, P1 = series[d]
             ts1, ps1 = sensor_series(t_p1, P1["P1"])
             ax.plot(*(running_mean(ts1, ps1) if smooth else (ts1, ps1)), lw=0.8,
                     label=f"gsph {common.read_run(d)['label']} ({probe_kind(P1)})")

@@ -219,12 +219,12 @@ def report(outputs: list[Path], figdir: Path) -> str:
     figdir.mkdir(parents=True, exist_ok=True)
     fig.savefig(figdir / "wavemaker.png", dpi=110)
     plt.close(fig)
+    kh = sorted({kh for _, kh in finest})
     for what, key, tol in (("height 2 a0 / H within 5 % of Biesel's", "a0_ratio", 0.05),
                            ("wavenumber within 2 % of the linear dispersion relation", "k_ratio", 0.02)):
         errs = {lbl: r[key] - 1.0 for _, lbl, r in finest.values()}
         worst = max(errs, key=lambda lbl: abs(errs[lbl]))
         ok = sum(abs(e) <= tol for e in errs.values())
-        kh = sorted({kh for _, kh in finest})
         common.verdict("regular waves", f"{what}, kh {kh[0]:g}-{kh[-1]:g}",
                        f"{ok} of {len(errs)} waves (piston and flap, the finest run of each); worst {worst} "
                        f"{100 * errs[worst]:+.1f} %", ok == len(errs))
