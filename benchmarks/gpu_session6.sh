@@ -115,12 +115,15 @@ step_p1suspects() {  # issue 9: P1's impact spike against its suspects (dp 0.012
 step_long() {    # issue 9: the long validation runs side by side to one deadline (2D runs are launch-bound)
   # wave setup at H/dp = 6 (dp 0.01: the dp 0.02 and 1/64 waves decayed before they could shoal);
   # the d/25 run-ups with free-slip walls; the 3D WaveTank's 20 s
-  # LONG picks some of them: "setup runup runup_noslip wavetank solitary" (default: setup runup wavetank);
+  # LONG picks some of them: "setup setup_sps runup runup_noslip wavetank solitary" (default: setup runup wavetank);
   # LONG_S caps their wall time;
   # SETUP_DP and RUNUP_DP set the resolutions (default 0.01 and d/25)
   local D=$(( $(date +%s) + $(lim ${LONG_S:-100000}) - 25 )) V="$O/val" L=" ${LONG:-setup runup wavetank} "; mkdir -p "$V"
   [[ $L == *" setup "* ]] && python3 validation/wave_setup.py --backend cuda --dp "${SETUP_DP:-0.01}" --t-end 30 --deadline "$D" \
     --out "$V" --quiet > "$V/wave_setup.log" 2>&1 &
+  # "setup_sps": the same with the laminar + Sub-Particle-Scale viscosity (Dalrymple & Rogers 2006) for alpha
+  [[ $L == *" setup_sps "* ]] && python3 validation/wave_setup.py --backend cuda --dp "${SETUP_DP:-0.01}" --t-end 30 --deadline "$D" \
+    --set 'physics.viscosity="sps"' --tag sps --out "$V" --quiet > "$V/wave_setup_sps.log" 2>&1 &
   for H in 0.1 0.3; do   # "runup": free-slip walls; "runup_noslip": the case's no-slip walls
     [[ $L == *" runup "* ]] && python3 validation/solitary_runup.py --backend cuda --dp "${RUNUP_DP:-0.04}" --H $H --tag free_slip \
       --set physics.wall_slip=free_slip --deadline "$D" --out "$V" --quiet > "$V/runup_$H.log" 2>&1 &
@@ -133,6 +136,28 @@ step_long() {    # issue 9: the long validation runs side by side to one deadlin
     --set output.particles.dt=0.0 --deadline "$D" --out "$V" --quiet > "$V/solitarywave.log" 2>&1 &
   wait
   for f in "$V"/*.log; do echo "== $f"; grep -v -i warn "$f" | tail -2; done
+}
+step_damping() {  # issue 9: the waves' damping floor against resolution (2D runs side by side, DAMP_S caps them)
+  # the regular wave (piston, kh 1, H/d 0.2, three wavelengths) at d/48 and d/64 (H/dp 9.6 and 12.8), and
+  # d/48 with water's viscosity instead of alpha; the standing wave (A = 0.02 m) at dp 0.005 and 0.0025
+  # (A/dp 4 and 8) with the wave settings, laminar and artificial. The CPU covered d/12-d/24 and dp 0.02.
+  local cap=$(lim ${DAMP_S:-420}) D="$O/damp" W="--kinds piston --kh 1 --wavelengths 3 --backend cuda --quiet"
+  local SW="cases/standingwave2d.toml --backend cuda --in-process --set sph.h_over_dp=1.7 --set physics.alpha=0.01
+    --set physics.diffusion=\"fourtakas\" --set time.t_end=4.0 --set output.particles.dt=0.0"
+  mkdir -p "$D"
+  for n in ${DAMP_N:-48 64}; do
+    timeout $cap python3 validation/wavemaker.py $W --n $n --out "$D/base" > "$D/wm_n$n.log" 2>&1 &
+  done
+  timeout $cap python3 validation/wavemaker.py $W --n 48 --set 'physics.viscosity="laminar"' --out "$D/laminar" > "$D/wm_laminar_n48.log" 2>&1 &
+  timeout $cap python3 -m gsph sweep $SW --set 'physics.viscosity="laminar"' --vary sph.dp=0.005,0.0025 --out "$D/sw_laminar" > "$D/sw_laminar.log" 2>&1 &
+  timeout $cap python3 -m gsph sweep $SW --vary sph.dp=0.005 --out "$D/sw_artificial" > "$D/sw_artificial.log" 2>&1 &
+  wait
+  for f in "$D"/*.log; do echo "== $f"; grep -v -i warn "$f" | tail -2; done
+}
+step_p1fine() {  # issue 9: P1 at dp 0.008 to 0.6 s with free-slip walls (the thin front's bed friction)
+  timeout "$(lim 300)" python3 validation/spheric2.py --backend cuda --dp 0.008 --t-end 0.6 --tag free_slip \
+    --set physics.wall_slip=free_slip --out "$O/p1" --quiet > "$O/p1_fine_free_slip.log" 2>&1
+  echo "p1fine rc=$?"; tail -2 "$O/p1_fine_free_slip.log"
 }
 step_phases() {  # issue 7: every pass timed on the first 0.4 s of the reference scene
   timeout "$(lim 60)" $TTS --t-end 0.4 --phases --json "$O/tts_04_phases.json" 2>&1 | grep -v -i warn | tail -3

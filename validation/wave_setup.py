@@ -1,8 +1,9 @@
 """Wave setup on a plane beach (regular waves breaking): mean.nc eta_mean against radiation-stress theory.
 
-    python validation/wave_setup.py [--backend cuda] [--dp 0.015625] [--t-end 30] [--out out/validation]
+    python validation/wave_setup.py [--backend cuda] [--dp 0.015625] [--t-end 30] [--tag TAG]
+                                     [--out out/validation]
 
-runs cases/wave_setup.toml into OUT/wave_setup/dp<dp>/ (transect.nc, mean.nc over whole periods
+runs cases/wave_setup.toml into OUT/wave_setup/dp<dp>[_<tag>]/ (transect.nc, mean.nc over whole periods
 after the spin-up, gauges.nc, run.json). `validation/report.py OUT` takes the wave height
 H(x) = 2 sqrt(2 eta_var) and the mean level eta_mean(x) from mean.nc, finds the break point (the
 highest wave) and the breaker index gamma = H_b / (h_b + eta_b), and compares:
@@ -43,11 +44,12 @@ def main(argv=None):
     p.add_argument("--t-end", type=float, default=30.0, help="simulated time, s (default 30; the mean starts at 12 s)")
     p.add_argument("--deadline", type=float, default=None,
                    help="Unix time by which the run must have stopped (its output flushed)")
+    p.add_argument("--tag", default="", help="appended to the run's label (e.g. sps with --set physics.viscosity=...)")
     args = p.parse_args(argv)
     extra = [f"sph.dp={args.dp!r}", f"time.t_end={args.t_end!r}", *args.overrides]
     if args.deadline is not None:
         extra.append(f"run.wall_time_limit={max(30.0, args.deadline - 10.0 - time.time())!r}")
-    label = f"dp{args.dp:g}"
+    label = f"dp{args.dp:g}" + (f"_{args.tag}" if args.tag else "")
     out = Path(args.out) / "wave_setup" / label
     sim = common.run_case(common.CASES / "wave_setup.toml", extra, args.backend, out, label, args.quiet,
                           {"t_target": args.t_end})
@@ -233,7 +235,8 @@ def report(outputs: list[Path], figdir: Path) -> str:
         findings += (f" The waves that break: {runs_txt}. Linear shoaling would raise the paddle's wave by about 20 % "
                    "before it breaks; gsph's loses height along the flume and the beach instead, so it breaks late, in "
                    "shallow water, and its surf zone is narrow: the setup slope rests on a few columns.")
-        dp, lbl, a = min(breaking, key=lambda b: b[0])
+        # the finest run, the case's own settings before a tagged variant at the same dp
+        dp, lbl, a = min(breaking, key=lambda b: (b[0], b[1] != f"dp{b[0]:g}"))
         off = a["wet"] & (a["x"] >= 1.0) & (a["x"] <= X_TOE)
         if off.any():
             findings += (f" The flume is closed: the setup's water comes from offshore, where the mean level of {lbl} stands "
