@@ -143,7 +143,7 @@ step_damping() {  # issue 9: the waves' damping floor against resolution (2D run
   # (A/dp 4 and 8) with the wave settings, laminar and artificial. The CPU covered d/12-d/24 and dp 0.02.
   local cap=$(lim ${DAMP_S:-420}) D="$O/damp" W="--kinds piston --kh 1 --wavelengths 3 --backend cuda --quiet"
   local SW="cases/standingwave2d.toml --backend cuda --in-process --set sph.h_over_dp=1.7 --set physics.alpha=0.01
-    --set physics.diffusion=\"fourtakas\" --set time.t_end=4.0 --set output.particles.dt=0.0"
+    --set physics.diffusion=\"fourtakas\" --set time.t_end=4.0 --set output.particles.dt=0.0 --set output.energy.dt=0.01"
   mkdir -p "$D"
   for n in ${DAMP_N:-48 64}; do
     timeout $cap python3 validation/wavemaker.py $W --n $n --out "$D/base" > "$D/wm_n$n.log" 2>&1 &

@@ -126,7 +126,7 @@ class ParticleOutput(_Model):
     dt: Annotated[float, Field(ge=0)] = Field(0.1, description="Interval of particle snapshots, s (0: only the first and the last).")
 
 
-from .case_output import (Checkpointing, FieldOutput, ForceOutput, Gauge, GaugeOutput, MeanOutput,  # noqa: E402
+from .case_output import (Checkpointing, EnergyOutput, FieldOutput, ForceOutput, Gauge, GaugeOutput, MeanOutput,  # noqa: E402
                           OvertoppingSection, Probe, ProbeOutput, RunupGauge, TransectOutput, VTKOutput,
                           check_output)
 
@@ -137,6 +137,7 @@ class Output(_Model):
     progress_interval: Annotated[float, Field(ge=0)] = Field(2.0, description="Wall-clock seconds between progress lines.")
     gauges: GaugeOutput = Field(default_factory=GaugeOutput, description="Wave gauges (gauges.nc), run-up (runup.nc), overtopping (overtopping.nc), transect (transect.nc).")
     probes: ProbeOutput = Field(default_factory=ProbeOutput, description="Point probes (probes.nc).")
+    energy: EnergyOutput = Field(default_factory=EnergyOutput, description="The fluid's energy budget (energy.nc).")
     transect: TransectOutput = Field(default_factory=TransectOutput, description="A dense line of gauges along the flume (transect.nc).")
     fields: FieldOutput = Field(default_factory=FieldOutput, description="Eulerian grids interpolated from the particles (fields/fields_NNNNNN.nc).")
     mean: MeanOutput = Field(default_factory=MeanOutput, description="Wave-averaged output (mean.nc).")

@@ -99,6 +99,10 @@ class ForceOutput(_Model):
     bodies: list[Name] = Field(default_factory=list, description="Names of the pieces whose fluid force and moment forces.nc records: [[solids]] and [[geometry]] entries of boundary particles (fill 'solid' or 'walls'; fixed, moving or floating). Empty: no forces.nc.")
 
 
+class EnergyOutput(_Model):
+    dt: Annotated[float, Field(ge=0)] = Field(0.0, description="Sampling interval of energy.nc, s: the fluid's kinetic, potential and compressible energy, the boundary particles' compressible energy and the mechanical energy lost since the first record (the numerical dissipation of a wave or sloshing case). 0: no energy.nc.")
+
+
 class Checkpointing(_Model):
     every_steps: Annotated[int, Field(gt=0)] | None = Field(None, description="Write a checkpoint every this many steps.")
     wall_interval: PositiveFloat | None = Field(None, description="Write a checkpoint every this many wall-clock seconds.")

@@ -38,6 +38,7 @@ def output_case_dict(out_dir, dim=2, dp=0.02, width=0.4, depth=0.2, height=0.3, 
         data["output"]["fields"] = {"dt": 0.01, **grid}
         data["output"]["mean"] = {"spin_up": 0.0}
         data["output"]["vtk"] = {"dt": 0.01}
+        data["output"]["energy"] = {"dt": 0.002}
     for key, value in sections.items():
         if isinstance(value, dict):
             data.setdefault(key, {}).update(value)

@@ -13,7 +13,7 @@ from gsph.simulation import Simulation
 
 from output_cases import output_case
 
-SERIES = ["gauges.nc", "probes.nc", "transect.nc", "runup.nc", "overtopping.nc"]
+SERIES = ["gauges.nc", "probes.nc", "transect.nc", "runup.nc", "overtopping.nc", "energy.nc"]
 
 
 @pytest.fixture(scope="module")

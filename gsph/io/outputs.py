@@ -13,6 +13,10 @@ def output_callbacks(case) -> list:
         from .forces import BodyForces
 
         out.append(BodyForces(case))
+    if case.output.energy.dt > 0:
+        from .energy import EnergyBudget
+
+        out.append(EnergyBudget(case))
     if case.output.fields.dt > 0:
         out.append(Fields(case))
     if case.output.mean.spin_up is not None:
