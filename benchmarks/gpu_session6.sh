@@ -140,7 +140,8 @@ step_long() {    # issue 9: the long validation runs side by side to one deadlin
 step_damping() {  # issue 9: the waves' damping floor against resolution (2D runs side by side, DAMP_S caps them)
   # the regular wave (piston, kh 1, H/d 0.2, three wavelengths) at d/48 and d/64 (H/dp 9.6 and 12.8), and
   # d/48 with water's viscosity instead of alpha; the standing wave (A = 0.02 m) at dp 0.005 and 0.0025
-  # (A/dp 4 and 8) with the wave settings, laminar and artificial. The CPU covered d/12-d/24 and dp 0.02.
+  # (A/dp 4 and 8) with the wave settings, laminar and artificial, and at rest (energy.nc: the noise
+  # that grows from the initial lattice). The CPU covered d/12-d/24 and dp 0.02.
   local cap=$(lim ${DAMP_S:-420}) D="$O/damp" W="--kinds piston --kh 1 --wavelengths 3 --backend cuda --quiet"
   local SW="cases/standingwave2d.toml --backend cuda --in-process --set sph.h_over_dp=1.7 --set physics.alpha=0.01
     --set physics.diffusion=\"fourtakas\" --set time.t_end=4.0 --set output.particles.dt=0.0 --set output.energy.dt=0.01"
@@ -151,6 +152,9 @@ step_damping() {  # issue 9: the waves' damping floor against resolution (2D run
   timeout $cap python3 validation/wavemaker.py $W --n 48 --set 'physics.viscosity="laminar"' --out "$D/laminar" > "$D/wm_laminar_n48.log" 2>&1 &
   timeout $cap python3 -m gsph sweep $SW --set 'physics.viscosity="laminar"' --vary sph.dp=0.005,0.0025 --out "$D/sw_laminar" > "$D/sw_laminar.log" 2>&1 &
   timeout $cap python3 -m gsph sweep $SW --vary sph.dp=0.005 --out "$D/sw_artificial" > "$D/sw_artificial.log" 2>&1 &
+  # the tank at rest (no tilt): the particle noise that grows from the initial lattice, energy.nc
+  timeout $cap python3 -m gsph sweep $SW --set 'physics.viscosity="laminar"' --set geometry.1.rotation.angle_deg=0.0 \
+    --reference none --vary sph.dp=0.005 --out "$D/sw_rest" > "$D/sw_rest.log" 2>&1 &
   wait
   for f in "$D"/*.log; do echo "== $f"; grep -v -i warn "$f" | tail -2; done
 }
