@@ -138,23 +138,25 @@ step_long() {    # issue 9: the long validation runs side by side to one deadlin
   for f in "$V"/*.log; do echo "== $f"; grep -v -i warn "$f" | tail -2; done
 }
 step_damping() {  # issue 9: the waves' damping floor against resolution (2D runs side by side, DAMP_S caps them)
-  # the regular wave (piston, kh 1, H/d 0.2, three wavelengths) at d/48 and d/64 (H/dp 9.6 and 12.8), and
-  # d/48 with water's viscosity instead of alpha; the standing wave (A = 0.02 m) at dp 0.005 and 0.0025
-  # (A/dp 4 and 8) with the wave settings, laminar and artificial, and at rest (energy.nc: the noise
-  # that grows from the initial lattice). The CPU covered d/12-d/24 and dp 0.02.
+  # the regular wave (piston, kh 1, H/d 0.2, three wavelengths) at d/40 (H/dp 8; the CPU covered d/12-d/24)
+  # with the wave settings, with water's viscosity for alpha, and with water's viscosity and the MLS density
+  # re-initialisation for the density diffusion (the least damped at d/12); the standing wave (A = 0.02 m) at
+  # dp 0.005 and 0.0025 (A/dp 4 and 8; the CPU: dp 0.02) with water's viscosity, and the tank at rest at
+  # dp 0.005 (energy.nc: the noise that grows from the initial lattice).
   local cap=$(lim ${DAMP_S:-420}) D="$O/damp" W="--kinds piston --kh 1 --wavelengths 3 --backend cuda --quiet"
   local SW="cases/standingwave2d.toml --backend cuda --in-process --set sph.h_over_dp=1.7 --set physics.alpha=0.01
-    --set physics.diffusion=\"fourtakas\" --set time.t_end=4.0 --set output.particles.dt=0.0 --set output.energy.dt=0.01"
+    --set physics.diffusion=\"fourtakas\" --set time.t_end=3.5 --set output.particles.dt=0.0 --set output.energy.dt=0.01
+    --set physics.viscosity=\"laminar\""
+  local N=${DAMP_N:-40}
   mkdir -p "$D"
-  for n in ${DAMP_N:-48 64}; do
-    timeout $cap python3 validation/wavemaker.py $W --n $n --out "$D/base" > "$D/wm_n$n.log" 2>&1 &
-  done
-  timeout $cap python3 validation/wavemaker.py $W --n 48 --set 'physics.viscosity="laminar"' --out "$D/laminar" > "$D/wm_laminar_n48.log" 2>&1 &
-  timeout $cap python3 -m gsph sweep $SW --set 'physics.viscosity="laminar"' --vary sph.dp=0.005,0.0025 --out "$D/sw_laminar" > "$D/sw_laminar.log" 2>&1 &
-  timeout $cap python3 -m gsph sweep $SW --vary sph.dp=0.005 --out "$D/sw_artificial" > "$D/sw_artificial.log" 2>&1 &
-  # the tank at rest (no tilt): the particle noise that grows from the initial lattice, energy.nc
-  timeout $cap python3 -m gsph sweep $SW --set 'physics.viscosity="laminar"' --set geometry.1.rotation.angle_deg=0.0 \
-    --reference none --vary sph.dp=0.005 --out "$D/sw_rest" > "$D/sw_rest.log" 2>&1 &
+  timeout $cap python3 validation/wavemaker.py $W --n $N --out "$D/base" > "$D/wm_n$N.log" 2>&1 &
+  timeout $cap python3 validation/wavemaker.py $W --n $N --set 'physics.viscosity="laminar"' --out "$D/laminar" \
+    > "$D/wm_laminar_n$N.log" 2>&1 &
+  timeout $cap python3 validation/wavemaker.py $W --n $N --set 'physics.viscosity="laminar"' --set 'physics.diffusion="none"' \
+    --set 'physics.density_reinit="mls"' --out "$D/laminar_mls" > "$D/wm_laminar_mls_n$N.log" 2>&1 &
+  timeout $cap python3 -m gsph sweep $SW --vary sph.dp=0.005,0.0025 --out "$D/sw_laminar" > "$D/sw_laminar.log" 2>&1 &
+  timeout $cap python3 -m gsph sweep $SW --set geometry.1.rotation.angle_deg=0.0 --reference none --vary sph.dp=0.005 \
+    --out "$D/sw_rest" > "$D/sw_rest.log" 2>&1 &
   wait
   for f in "$D"/*.log; do echo "== $f"; grep -v -i warn "$f" | tail -2; done
 }
