@@ -41,6 +41,13 @@ def test_coarse_wavetank_and_solitary_runs(tmp_path):
     # the flap's waves at the first gauge: the steepness limit caps the linear height (loose: 30 %)
     assert abs(g1["H_mean"] / min(g1["H_lin"], g1["H_max"]) - 1) < 0.3
     assert "mean" in wt and "runup" in wt
+    # the mean-level comparison keeps only columns that were wet at every sample (no swash)
+    import xarray as xr
+
+    with xr.open_dataset(out / "gpusph_waves" / "wavetank2d_dp0.05" / "mean.nc") as m:
+        wf = np.asarray(m["wet_fraction"].values[-1], float)
+    keep = wt["mean"]["keep"]
+    assert keep.any() and np.all(wf[keep] >= 1.0 - 1e-9)
     sw = gpusph_waves.analyse_solitary(out / "gpusph_waves" / "solitarywave2d_dp0.05")
     crest = np.array([g["crest"] for g in sw["gauges"][1:5]])       # the flat bed and the lower beach
     assert np.all(np.abs(crest / sw["A"] - 1) < 0.25), crest

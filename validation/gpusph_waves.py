@@ -177,6 +177,9 @@ def analyse_wavetank(d):
                 h = still_depth(x, depth, x_toe, slope)
                 dp = float(rc["sph"]["dp"])
                 keep = (h >= 2 * dp) & np.isfinite(em) & np.isfinite(ev)
+                if "wet_fraction" in ds:
+                    # the swash left out, as in validation/wave_setup.py: columns wet at every sample
+                    keep &= np.asarray(ds["wet_fraction"].values[-1], float) >= 1.0 - 1e-9
                 Hx = height_from_variance(ev)
                 th = setup_theory(x[keep], h[keep], Hx[keep], T) if keep.sum() > 3 else None
                 out["mean"] = {"x": x, "eta_mean": em, "H": Hx, "h": h, "keep": keep, "averaged_s": avg,
