@@ -157,7 +157,7 @@ step_damping() {  # issue 9: the waves' damping floor against resolution (2D run
     > "$D/wm_laminar_n$N.log" 2>&1 &
   timeout $cap python3 validation/wavemaker.py $W --n $N --set 'physics.viscosity="laminar"' --set 'physics.diffusion="none"' \
     --set 'physics.density_reinit="mls"' --out "$D/laminar_mls" > "$D/wm_laminar_mls_n$N.log" 2>&1 &
-  timeout $cap python3 -m gsph sweep $SW --vary sph.dp=0.005,0.0025 --out "$D/sw_laminar" > "$D/sw_laminar.log" 2>&1 &
+  timeout $cap python3 -m gsph sweep $SW --vary sph.dp=${DAMP_SW_DP:-0.005,0.0025} --out "$D/sw_laminar" > "$D/sw_laminar.log" 2>&1 &
   timeout $cap python3 -m gsph sweep $SW --set geometry.1.rotation.angle_deg=0.0 --reference none --vary sph.dp=0.005 \
     --out "$D/sw_rest" > "$D/sw_rest.log" 2>&1 &
   wait
