@@ -122,11 +122,11 @@ step_long() {    # issue 9: the long validation runs side by side to one deadlin
   [[ $L == *" setup "* ]] && python3 validation/wave_setup.py --backend cuda --dp "${SETUP_DP:-0.01}" --t-end 30 --deadline "$D" \
     --out "$V" --quiet > "$V/wave_setup.log" 2>&1 &
   # "setup_variant": the same with the overrides of SETUP_SET (default: the laminar + Sub-Particle-Scale
-  # viscosity of Dalrymple & Rogers 2006 for alpha, and the MLS density filter for the diffusion, the least
-  # damped regular wave on the CPU), labelled SETUP_TAG
-  local SS=${SETUP_SET:-"--set physics.viscosity=\"sps\" --set physics.diffusion=\"none\" --set physics.density_reinit=\"mls\""}
+  # viscosity of Dalrymple & Rogers 2006 for alpha = 0.01, which alone damps the regular wave 5-6 % a
+  # wavelength at any resolution; water's viscosity halves that at d/40: benchmarks/RESULTS.md), labelled SETUP_TAG
+  local SS=${SETUP_SET:-"--set physics.viscosity=\"sps\""}
   [[ $L == *" setup_variant "* ]] && python3 validation/wave_setup.py --backend cuda --dp "${SETUP_DP:-0.01}" --t-end 30 --deadline "$D" \
-    $SS --tag "${SETUP_TAG:-sps_mls}" --out "$V" --quiet > "$V/wave_setup_variant.log" 2>&1 &
+    $SS --tag "${SETUP_TAG:-sps}" --out "$V" --quiet > "$V/wave_setup_variant.log" 2>&1 &
   for H in 0.1 0.3; do   # "runup": free-slip walls; "runup_noslip": the case's no-slip walls
     [[ $L == *" runup "* ]] && python3 validation/solitary_runup.py --backend cuda --dp "${RUNUP_DP:-0.04}" --H $H --tag free_slip \
       --set physics.wall_slip=free_slip --deadline "$D" --out "$V" --quiet > "$V/runup_$H.log" 2>&1 &
@@ -141,6 +141,8 @@ step_long() {    # issue 9: the long validation runs side by side to one deadlin
   for f in "$V"/*.log; do echo "== $f"; grep -v -i warn "$f" | tail -2; done
 }
 step_damping() {  # issue 9: the waves' damping floor against resolution (2D runs side by side, DAMP_S caps them)
+  # The five runs time-share the card: they need about 8 min together (the 300 s of 2026-12-14 ended them all
+  # at 90 % of their time); DAMP_N, DAMP_SW_DP pick fewer.
   # the regular wave (piston, kh 1, H/d 0.2, three wavelengths) at d/40 (H/dp 8; the CPU covered d/12-d/24)
   # with the wave settings, with water's viscosity for alpha, and with water's viscosity and the MLS density
   # re-initialisation for the density diffusion (the least damped at d/12); the standing wave (A = 0.02 m) at
