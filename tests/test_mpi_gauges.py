@@ -30,6 +30,7 @@ t_end = 0.08
 dir = "OUT"
 progress_interval = 0
 particles = { dt = 0 }
+energy = { dt = 0.01 }
 [output.gauges]
 dt = 0.01
 [output.probes]
@@ -65,11 +66,17 @@ def test_gauges_and_probes_two_ranks_equal_one_rank(tmp_path, reuse):
     """Sorting every step, and reusing the cell lists (a particle owned by one rank may then
     drift past the slab face until the next sort: the neighbour's halo copy of it is counted)."""
     def read(out):
-        with xr.open_dataset(out / "gauges.nc") as g, xr.open_dataset(out / "probes.nc") as p:
-            return g.eta.values.copy(), p.p.values.copy(), p.u.values.copy()
+        with xr.open_dataset(out / "gauges.nc") as g, xr.open_dataset(out / "probes.nc") as p, \
+                xr.open_dataset(out / "energy.nc") as e:
+            energy = np.stack([e[v].values for v in ("kinetic_energy", "potential_energy", "compressible_energy",
+                                                     "boundary_compressible_energy", "fluid_particles")])
+            return g.eta.values.copy(), p.p.values.copy(), p.u.values.copy(), energy
 
     text = CASE.replace("reuse_cells = false", f"reuse_cells = {reuse}")
-    (e1, p1, u1), (e2, p2, u2) = _one_and_two_ranks(tmp_path, text, read)
+    (e1, p1, u1, en1), (e2, p2, u2, en2) = _one_and_two_ranks(tmp_path, text, read)
+    # energy.nc: the particles each rank owns, summed over the ranks (the surge crosses the slab face)
+    assert en1.shape == en2.shape and en1[0].max() > 1.0 and np.all(en1[4] == en1[4, 0])
+    np.testing.assert_allclose(en2, en1, rtol=1e-9, atol=1e-9)
     assert e1.shape == e2.shape and e1.shape[0] >= 8
     assert np.isfinite(e1).all()
     # the surge has reached the second gauge's slab and the column is falling at the first
