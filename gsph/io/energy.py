@@ -97,16 +97,18 @@ def energy_launcher(backend, gamma: float):
     return _LAUNCHERS[key]
 
 
-def energy_sums(sim, partials=PARTIALS) -> np.ndarray:
-    """The NSUM float64 sums of the whole run (every rank gets them: a collective call)."""
+def energy_sums(sim, partials=PARTIALS, out=None) -> np.ndarray:
+    """The NSUM float64 sums of the whole run (every rank gets them: a collective call). out: a
+    (partials, NSUM) float64 backend array to reuse (the sums of every sample)."""
     b, ws = sim.backend, sim.ws
     s = ws.state
     K = int(max(1, min(partials, ws.n)))
-    out = b.zeros((K, NSUM), np.float64)
+    if out is None or out.shape[0] < K:
+        out = b.zeros((K, NSUM), np.float64)
     lo, hi = getattr(sim, "owned_x_range", (-math.inf, math.inf))
     own = b.to_device(np.array([lo, hi], np.float64))
     energy_launcher(b, sim.phys.gamma)(K, np.uint32(K), np.uint32(ws.n), s.posm, s.velr, s.kind, ws.prm, own, out)
-    local = np.ascontiguousarray(np.asarray(b.to_host(out), np.float64).sum(axis=0))
+    local = np.ascontiguousarray(np.asarray(b.to_host(out), np.float64)[:K].sum(axis=0))
     return np.asarray(sim.allreduce(local, "sum"), np.float64)
 
 
@@ -118,6 +120,7 @@ class EnergyBudget(SeriesCallback):
     def __init__(self, case):
         super().__init__(case.output.energy.dt)
         self.e0: float | None = None     # E_k + E_p + E_c + E_c(boundary) at the first sample
+        self.partials = None             # the backend's partial sums, allocated at the first sample
 
     def build(self, sim):
         d = sim.case.domain.dim
@@ -148,7 +151,9 @@ class EnergyBudget(SeriesCallback):
         return SeriesFile(sim.out_dir / "energy.nc", sim.case, sim.meta(), {}, {}, variables, feature_type=None)
 
     def sample(self, sim):
-        s = energy_sums(sim)
+        if self.partials is None:
+            self.partials = sim.backend.zeros((PARTIALS, NSUM), np.float64)
+        s = energy_sums(sim, out=self.partials)
         total = float(s[0] + s[1] + s[2] + s[3])
         if self.e0 is None:
             self.e0 = total
