@@ -105,9 +105,13 @@ def test_wavemaker_report_on_a_synthetic_flume(tmp_path):
             "window": [lay["t0"], lay["t1"]], "dp": wavemaker.DEPTH / 12, "n_particles": 1, "t_end": lay["t1"],
             "steps": 1, "wall_s": 1.0, "machine": "test"}
     (d / "run.json").write_text(json.dumps(info))
+    import tomli_w
+
+    (d / "case.toml").write_text(tomli_w.dumps(wavemaker.flume_case(kind, kh, 12)))
     r = wavemaker.analyse(t, x, eta, info)
     assert r["a0_ratio"] == pytest.approx(0.97, abs=0.005) and r["k_ratio"] == pytest.approx(1.01, abs=0.003)
     assert r["muL"] == pytest.approx(0.05, abs=0.01) and r["kr"] == pytest.approx(0.05, abs=0.005)
     assert r["periods"] == 2
     text = wavemaker.report([tmp_path], tmp_path / "fig")
     assert "| piston_kh2_n12 | 2 |" in text and (tmp_path / "fig" / "wavemaker.png").exists()
+    assert "viscosity: laminar, nu = 1e-06 m2/s" in text            # the flume's water viscosity, read from its case

@@ -38,6 +38,10 @@ H_OVER_D = {0.5: 0.1, 1.0: 0.2, 2.0: 0.16, 3.0: 0.12}   # steepness H/L 0.008, 0
 H_OVER_DP = 1.7          # the wavemaker defaults (docs/scenes.md, "Wave generation accuracy")
 ALPHA = 0.01
 C0 = 12.0
+# water's viscosity for the artificial one: alpha = 0.01 alone damps the first harmonic 5-6 % a
+# wavelength at every resolution from d/12 to d/40, water's viscosity 4 % at d/12 and 3 % at d/40
+# (benchmarks/RESULTS.md, 2026-12-14); the runs before 2026-12-14 used alpha
+VISCOSITY = "laminar"
 
 
 def wave(kh: float, depth: float = DEPTH):
@@ -83,7 +87,7 @@ def flume_case(kind: str, kh: float, n: int, depth: float = DEPTH, periods: int 
                       "lo": [-th, 0.0], "hi": [0.0, 1.8 * depth], "motion": motion}],
         "damping": [{"axis": "x", "start": lay["sponge_start"], "end": lay["length"], "strength": 3.0 * lay["omega"]}],
         "sph": {"dp": dp, "h_over_dp": H_OVER_DP},
-        "physics": {"c0": C0, "viscosity": "artificial", "alpha": ALPHA, "diffusion": "fourtakas", "delta": 0.1,
+        "physics": {"c0": C0, "viscosity": VISCOSITY, "alpha": ALPHA, "diffusion": "fourtakas", "delta": 0.1,
                     "precision": "double"},
         "time": {"t_end": lay["t1"] + 1e-6},
         "output": {"particles": {"dt": 0.0}, "gauges": {"dt": lay["T"] / 40.0, "threshold": 0.5, "csv": False},
@@ -150,6 +154,24 @@ def analyse(t, x, eta, info: dict) -> dict:
             "H_over_S": 2.0 * fit["a0"] / (H / biesel), "biesel": biesel, "T": T, "L": L}
 
 
+def viscosity_of(run_dir: Path) -> str:
+    """The viscosity a run used, from its case.resolved.toml (else the case.toml written for it), e.g.
+    'artificial, alpha = 0.01' or 'laminar, nu = 1e-06 m2/s'."""
+    import tomllib
+
+    files = [Path(run_dir) / n for n in ("case.resolved.toml", "case.toml")]
+    found = [f for f in files if f.exists()]
+    if not found:
+        return "not recorded"
+    ph = tomllib.loads(found[0].read_text()).get("physics", {})
+    v = ph.get("viscosity", "artificial")
+    if v == "artificial":
+        return f"artificial, alpha = {ph.get('alpha', 0.05):g}"
+    if v in ("laminar", "sps"):
+        return f"{v}, nu = {ph.get('nu') or 1e-6:g} m2/s"
+    return v
+
+
 def report(outputs: list[Path], figdir: Path) -> str:
     import matplotlib
 
@@ -164,17 +186,29 @@ def report(outputs: list[Path], figdir: Path) -> str:
                   key=lambda d: (common.read_run(d)["kind"], common.read_run(d)["n"], common.read_run(d)["kh"]))
     if not runs:
         return ""
+    viscosities = {}
+    for d in runs:
+        viscosities.setdefault(viscosity_of(d), []).append(common.read_run(d)["label"])
+    if len(viscosities) == 1:
+        visc_text = f"viscosity: {next(iter(viscosities))}"
+    else:
+        visc_text = "viscosity: " + "; ".join(f"{v} ({', '.join(labels)})" for v, labels in viscosities.items())
     lines = ["## Regular waves from a piston and a flap (linear wavemaker theory, dispersion)", "",
              "`validation/wavemaker.py`: flat flume of depth d = 0.25 m, the paddle driven for the target height H "
              "through Biesel's transfer function, half-cosine ramp of one period, sponge of one wavelength (at least "
-             f"1 m, strength 3 omega) at the far end; h = {H_OVER_DP} dp, Wendland C2, alpha = {ALPHA}, Fourtakas "
+             f"1 m, strength 3 omega) at the far end; h = {H_OVER_DP} dp, Wendland C2, {visc_text}, Fourtakas "
              f"density diffusion delta = 0.1, c0 = {C0:g} m/s, double precision, dynamic no-slip walls. Transect every 0.05 m from 2 d "
              "over about one wavelength (threshold 0.5); first harmonic over whole periods once the train has settled "
              "at the last gauge, fitted by a damped incident wave plus its reflection (Mansard-Funke with damping): "
              "a0 at the paddle, k, mu, reflection K_r. Targets (issue 9): 2 a0 / H within 5 %, k within 2 % (of the "
              "linear dispersion relation, and of Stokes' third-order amplitude dispersion at the mean measured first-harmonic amplitude). "
              "mu L: first harmonic lost per wavelength, e-folds. Command: `python validation/wavemaker.py` "
-             "(`--quick`: d/12).", ""]
+             "(`--quick`: d/12)." + (
+                 " Water's viscosity replaced alpha = 0.01 on 2026-12-14: the same sweep with alpha (docs/validation.md "
+                 "of commit e022604) met both targets too (worst -3.3 % and -1.5 %) but lost 5-19 % of the first "
+                 "harmonic a wavelength (mu L 0.047-0.186) where water's viscosity loses 3-13 %; at d/24-d/40 over "
+                 "three wavelengths alpha's runs lose 5-6 %, water's 3 % (benchmarks/RESULTS.md)."
+                 if all(v.startswith("laminar") for v in viscosities) else ""), ""]
     table = ["| run | kh | H/d | H/dp | particles | simulated (s) | steps | wall (s) | machine | window (periods) | "
              "2 a0 / H (Biesel) | k / k_linear | k / k_Stokes | mu L | K_r | mean height along / H |",
              "|" + "---|" * 16]
