@@ -13,7 +13,9 @@ separate variable. Without viscosity, density diffusion, damping zones or moving
 this form conserves E_k + E_p + E_c (the boundary's share included) up to the time integration;
 `mechanical_energy_loss` = E(t0) - E(t) of the fluid and boundary together is what the
 dissipative terms took (or the paddles put in, if negative). In 2D the values are per metre of
-width.
+width. The loss also holds any drift of the hydrostatic background: Molteni's diffusion moves the
+column's density field itself (8 J/m in 2 s on cases/standingwave2d.toml, against a wave of
+0.8 J/m), Fourtakas' slightly; the same case at rest gives that drift.
 
 The sums run on the backend: work item k of K adds up particles k, k + K, k + 2K, ... (coalesced
 loads), and only the (K, 5) partial sums come to the host.
