@@ -97,6 +97,16 @@ def read_run(out_dir) -> dict:
     return json.loads((Path(out_dir) / "run.json").read_text())
 
 
+def resolved_case(out_dir) -> dict:
+    """The settings a run used: its case.resolved.toml (written by the run), else the case.toml
+    written for it before the run."""
+    import tomllib
+
+    d = Path(out_dir)
+    path = d / "case.resolved.toml"
+    return tomllib.loads((path if path.exists() else d / "case.toml").read_text())
+
+
 def find_runs(outputs, case: str, marker: str = "run.json") -> list[Path]:
     """The run directories OUT/<case>/<label>/ holding `marker`, over one or more OUT."""
     if isinstance(outputs, (str, Path)):

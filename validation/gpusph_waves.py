@@ -28,7 +28,6 @@ from __future__ import annotations
 import math
 import sys
 import time
-import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -115,10 +114,6 @@ def arrival_time(x, x0, period, depth, x_toe, slope, n=400):
 
 
 # ------------------------------------------------------------------------------ analysis
-def _resolved(d):
-    return tomllib.loads((d / "case.resolved.toml").read_text())
-
-
 def _series(d, name, var):
     import xarray as xr
 
@@ -140,7 +135,7 @@ def analyse_wavetank(d):
     from gsph.analysis.waves import runup_r2, zero_crossing
     from gsph.scene.motion import biesel_flap
 
-    rc = _resolved(d)
+    rc = common.resolved_case(d)
     paddle = next(g for g in rc["geometry"] if g.get("name") == "paddle")
     m = paddle["motion"]
     S, T, depth = float(m["stroke"]), float(m["period"]), float(m["depth"])
@@ -199,7 +194,7 @@ def analyse_wavetank(d):
 def analyse_solitary(d):
     from gsph.analysis.validation import synolakis_breaking, synolakis_runup
 
-    rc = _resolved(d)
+    rc = common.resolved_case(d)
     m = next(g for g in rc["geometry"] if g.get("name") == "piston")["motion"]
     A, depth = float(m["amplitude"]), float(m["depth"])
     x_toe, slope = bed_from_case(rc)
@@ -248,7 +243,7 @@ def report(outputs: list[Path], figdir: Path) -> str:
     for d in runs:
         info = common.read_run(d)
         stopped = info.get("t_target") and info["t_end"] < 0.999 * info["t_target"]
-        ph = _resolved(d)
+        ph = common.resolved_case(d)
         settings = (f"h = {ph['sph']['h_over_dp']:g} dp, alpha = {ph['physics']['alpha']:g}, "
                     f"{ph['physics']['diffusion']} diffusion")
         head = (f"**{info['label']}**{' (stopped at t = %.3g s of %.3g)' % (info['t_end'], info['t_target']) if stopped else ''} "

@@ -79,10 +79,7 @@ def main(argv=None):
 # ------------------------------------------------------------------------------ comparison
 def wall_slip(d) -> str:
     """The run's wall condition, from its resolved case (however the override was spelt)."""
-    import tomllib
-
-    resolved = tomllib.loads((d / "case.resolved.toml").read_text())
-    return str(resolved.get("physics", {}).get("wall_slip", "no_slip"))
+    return str(common.resolved_case(d).get("physics", {}).get("wall_slip", "no_slip"))
 
 
 def read_run(d):

@@ -155,15 +155,12 @@ def analyse(t, x, eta, info: dict) -> dict:
 
 
 def viscosity_of(run_dir: Path) -> str:
-    """The viscosity a run used, from its case.resolved.toml (else the case.toml written for it), e.g.
-    'artificial, alpha = 0.01' or 'laminar, nu = 1e-06 m2/s'."""
-    import tomllib
-
-    files = [Path(run_dir) / n for n in ("case.resolved.toml", "case.toml")]
-    found = [f for f in files if f.exists()]
-    if not found:
+    """The viscosity a run used (common.resolved_case), e.g. 'artificial, alpha = 0.01' or
+    'laminar, nu = 1e-06 m2/s'."""
+    try:
+        ph = common.resolved_case(run_dir).get("physics", {})
+    except FileNotFoundError:
         return "not recorded"
-    ph = tomllib.loads(found[0].read_text()).get("physics", {})
     v = ph.get("viscosity", "artificial")
     if v == "artificial":
         return f"artificial, alpha = {ph.get('alpha', 0.05):g}"

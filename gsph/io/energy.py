@@ -122,9 +122,9 @@ class EnergyBudget(SeriesCallback):
     def __init__(self, case):
         super().__init__(case.output.energy.dt)
         self.e0: float | None = None     # E_k + E_p + E_c + E_c(boundary) at the first sample
-        self.partials = None             # the backend's partial sums, allocated at the first sample
 
     def build(self, sim):
+        self.partials = sim.backend.zeros((PARTIALS, NSUM), np.float64)   # reused by every sample
         d = sim.case.domain.dim
         unit = "J" if d == 3 else "J m-1"
         per = "" if d == 3 else " per metre of width"
@@ -153,8 +153,6 @@ class EnergyBudget(SeriesCallback):
         return SeriesFile(sim.out_dir / "energy.nc", sim.case, sim.meta(), {}, {}, variables, feature_type=None)
 
     def sample(self, sim):
-        if self.partials is None:
-            self.partials = sim.backend.zeros((PARTIALS, NSUM), np.float64)
         s = energy_sums(sim, out=self.partials)
         total = float(s[0] + s[1] + s[2] + s[3])
         if self.e0 is None:
