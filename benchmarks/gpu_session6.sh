@@ -117,29 +117,38 @@ step_long() {    # issue 9: the long validation runs side by side to one deadlin
   # the d/25 run-ups with free-slip walls; the 3D WaveTank's 20 s
   # LONG picks some of them: "setup setup_variant setup_laminar runup runup_noslip wavetank solitary" (default: setup runup wavetank);
   # LONG_S caps their wall time;
-  # SETUP_DP and RUNUP_DP set the resolutions (default 0.01 and d/25)
+  # SETUP_DP and RUNUP_DP set the resolutions (default 0.01 and d/25);
+  # LONG_SERIAL=1 runs them one after another (a launch-bound 2D run alone: 3 sharing the card took 4x as long)
   local D=$(( $(date +%s) + $(lim ${LONG_S:-100000}) - 25 )) V="$O/val" L=" ${LONG:-setup runup wavetank} "; mkdir -p "$V"
+  ser() { [ -z "${LONG_SERIAL:-}" ] || wait; }
   [[ $L == *" setup "* ]] && python3 validation/wave_setup.py --backend cuda --dp "${SETUP_DP:-0.01}" --t-end 30 --deadline "$D" \
     --out "$V" --quiet > "$V/wave_setup.log" 2>&1 &
+  ser
   # "setup_variant": the same with the overrides of SETUP_SET, labelled SETUP_TAG (default: the artificial
   # viscosity alpha = 0.01 of the case before 2026-12-21, which damps the regular wave 5-6 % a wavelength at
   # any resolution; the case now uses the laminar + SPS viscosity: benchmarks/RESULTS.md, twelfth session)
   local SS=${SETUP_SET:-"--set physics.viscosity=\"artificial\" --set physics.alpha=0.01"}
   [[ $L == *" setup_variant "* ]] && python3 validation/wave_setup.py --backend cuda --dp "${SETUP_DP:-0.01}" --t-end 30 --deadline "$D" \
     $SS --tag "${SETUP_TAG:-alpha}" --out "$V" --quiet > "$V/wave_setup_variant.log" 2>&1 &
+  ser
   # "setup_laminar": water's viscosity in place of alpha (validation/wavemaker.py's default since 2026-12-14)
   [[ $L == *" setup_laminar "* ]] && python3 validation/wave_setup.py --backend cuda --dp "${SETUP_DP:-0.01}" --t-end 30 --deadline "$D" \
     --set 'physics.viscosity="laminar"' --tag laminar --out "$V" --quiet > "$V/wave_setup_laminar.log" 2>&1 &
+  ser
   for H in 0.1 0.3; do   # "runup": free-slip walls; "runup_noslip": the case's no-slip walls
     [[ $L == *" runup "* ]] && python3 validation/solitary_runup.py --backend cuda --dp "${RUNUP_DP:-0.04}" --H $H --tag free_slip \
       --set physics.wall_slip=free_slip --deadline "$D" --out "$V" --quiet > "$V/runup_$H.log" 2>&1 &
+    ser
     [[ $L == *" runup_noslip "* ]] && python3 validation/solitary_runup.py --backend cuda --dp "${RUNUP_DP:-0.04}" --H $H \
       --deadline "$D" --out "$V" --quiet > "$V/runup_noslip_$H.log" 2>&1 &
+    ser
   done
   [[ $L == *" wavetank "* ]] && python3 validation/gpusph_waves.py --backend cuda --case wavetank --dp 0.03 --t-end 20 \
     --set output.mean.spin_up=10.0 --set output.particles.dt=0.0 --deadline "$D" --out "$V" --quiet > "$V/wavetank.log" 2>&1 &
+  ser
   [[ $L == *" solitary "* ]] && python3 validation/gpusph_waves.py --backend cuda --case solitarywave --dp 0.02 --t-end 8 \
     --set output.particles.dt=0.0 --deadline "$D" --out "$V" --quiet > "$V/solitarywave.log" 2>&1 &
+  ser
   wait
   for f in "$V"/*.log; do echo "== $f"; grep -v -i warn "$f" | tail -2; done
 }
@@ -172,6 +181,29 @@ step_p1fine() {  # issue 9: P1 at dp 0.008 to 0.6 s with free-slip walls (the th
   timeout "$(lim 300)" python3 validation/spheric2.py --backend cuda --dp 0.008 --t-end 0.6 --tag free_slip \
     --set physics.wall_slip=free_slip --out "$O/p1" --quiet > "$O/p1_fine_free_slip.log" 2>&1
   echo "p1fine rc=$?"; tail -2 "$O/p1_fine_free_slip.log"
+}
+step_spheric6() {  # issue 9: SPHERIC test 2's 6 s at dp 0.0125 with free-slip walls (H1-H4, P1-P8; ~250 s alone)
+  timeout "$(lim 420)" python3 validation/spheric2.py --backend cuda --dp "${SPHERIC_DP:-0.0125}" --tag free_slip \
+    --set physics.wall_slip=free_slip --out "$O/p1" --quiet > "$O/spheric6_free_slip.log" 2>&1
+  echo "spheric6 rc=$?"; tail -2 "$O/spheric6_free_slip.log"
+}
+step_runup_nb() {  # issue 9: non-breaking solitary run-up (H/d < 0.030 on 1:19.85): Synolakis' law itself
+  # RUNUP_NB_H (default 0.0185, the NOAA benchmark's wave) at RUNUP_NB_DP (default d/50: R ~ 4 dp), the case's
+  # no-slip walls then free-slip, one at a time (launch-bound 2D runs)
+  local V="$O/val" D=$(( $(date +%s) + $(lim ${RUNUP_NB_S:-100000}) - 25 )); mkdir -p "$V"
+  for H in ${RUNUP_NB_H:-0.0185}; do
+    python3 validation/solitary_runup.py --backend cuda --dp "${RUNUP_NB_DP:-0.02}" --H $H --deadline "$D" \
+      --out "$V" --quiet > "$V/runup_nb_noslip_$H.log" 2>&1
+    python3 validation/solitary_runup.py --backend cuda --dp "${RUNUP_NB_DP:-0.02}" --H $H --tag free_slip \
+      --set physics.wall_slip=free_slip --deadline "$D" --out "$V" --quiet > "$V/runup_nb_free_slip_$H.log" 2>&1
+  done
+  for f in "$V"/runup_nb_*.log; do echo "== $f"; grep -v -i warn "$f" | tail -2; done
+}
+step_sweepmem() {  # gsph sweep's device_bytes on a card (this process's live numba allocations): two sizes
+  timeout "$(lim 90)" python3 -m gsph sweep cases/standingwave2d.toml --backend cuda --in-process --set time.t_end=0.05 \
+    --set output.particles.dt=0.0 --vary sph.dp=0.01,0.005 --out "$O/sweepmem" > "$O/sweepmem.log" 2>&1
+  echo "sweepmem rc=$?"; python3 -c "import json,glob; [print(r['dp'], r['n_particles'], r['device_bytes'], r['status'])
+    for r in (json.load(open(f)) for f in sorted(glob.glob('$O/sweepmem/run_*/sweep_run.json')))]"
 }
 step_phases() {  # issue 7: every pass timed on the first 0.4 s of the reference scene
   timeout "$(lim 60)" $TTS --t-end 0.4 --phases --json "$O/tts_04_phases.json" 2>&1 | grep -v -i warn | tail -3
