@@ -188,14 +188,16 @@ step_spheric6() {  # issue 9: SPHERIC test 2's 6 s at dp 0.0125 with free-slip w
   echo "spheric6 rc=$?"; tail -2 "$O/spheric6_free_slip.log"
 }
 step_runup_nb() {  # issue 9: non-breaking solitary run-up (H/d < 0.030 on 1:19.85): Synolakis' law itself
-  # RUNUP_NB_H (default 0.0185, the NOAA benchmark's wave) at RUNUP_NB_DP (default d/50: R ~ 4 dp), the case's
-  # no-slip walls then free-slip, one at a time (launch-bound 2D runs)
-  local V="$O/val" D=$(( $(date +%s) + $(lim ${RUNUP_NB_S:-100000}) - 25 )); mkdir -p "$V"
+  # RUNUP_NB_H (default 0.0185, the NOAA benchmark's wave) at RUNUP_NB_DP (default d/50: R ~ 4 dp), one at a
+  # time (launch-bound 2D runs), for each of RUNUP_NB_WALLS (default "no_slip free_slip"); RUNUP_NB_SET adds
+  # overrides (e.g. --set physics.viscosity=\"laminar\"), RUNUP_NB_TAG labels them
+  local V="$O/val" D=$(( $(date +%s) + $(lim ${RUNUP_NB_S:-100000}) - 25 )) w tag; mkdir -p "$V"
   for H in ${RUNUP_NB_H:-0.0185}; do
-    python3 validation/solitary_runup.py --backend cuda --dp "${RUNUP_NB_DP:-0.02}" --H $H --deadline "$D" \
-      --out "$V" --quiet > "$V/runup_nb_noslip_$H.log" 2>&1
-    python3 validation/solitary_runup.py --backend cuda --dp "${RUNUP_NB_DP:-0.02}" --H $H --tag free_slip \
-      --set physics.wall_slip=free_slip --deadline "$D" --out "$V" --quiet > "$V/runup_nb_free_slip_$H.log" 2>&1
+    for w in ${RUNUP_NB_WALLS:-no_slip free_slip}; do
+      tag=${RUNUP_NB_TAG:-}; [ "$w" = no_slip ] || tag=${tag:+${tag}_}$w
+      python3 validation/solitary_runup.py --backend cuda --dp "${RUNUP_NB_DP:-0.02}" --H $H ${tag:+--tag $tag} \
+        --set physics.wall_slip=$w ${RUNUP_NB_SET:-} --deadline "$D" --out "$V" --quiet > "$V/runup_nb_${w}_${tag}_$H.log" 2>&1
+    done
   done
   for f in "$V"/runup_nb_*.log; do echo "== $f"; grep -v -i warn "$f" | tail -2; done
 }
