@@ -271,6 +271,14 @@ def test_wave_setup_script_smoke_and_report_keep(tmp_path):
     assert "| dp0.05 | 0.05 | sps, nu = 1e-06 m2/s |" in text
     assert "(validation/wave_setup_2026_12_21.png)" in text and (tmp_path / "ext" / "validation" / "wave_setup_2026_12_21.png").is_file()
     assert "| wave setup | old | old | - |" in text and text.count("| wave setup |") == 2
+    # extending that report again: the new subsection leaves out the prose the kept one already says
+    prose = [line for line in text[text.index(sub):].splitlines()
+             if line.strip() and not line.startswith(("|", "!", "#", "The case and the analysis"))]
+    assert prose
+    again = report.build([tmp_path], tmp_path / "ext2" / "validation.md", keep=tmp_path / "ext" / "validation.md",
+                         extend=("wave setup",), extend_tag="again")
+    assert "-- runs of again" in again
+    assert all(again.count(line) == 1 for line in prose)
     assert report.main([str(tmp_path), "--doc", str(tmp_path / "x.md"), "--keep", str(old), "--extend", "waves"]) == 2
 
 
@@ -286,8 +294,8 @@ def test_spheric2_script_smoke(tmp_path):
 @slow
 def test_solitary_runup_coarse(tmp_path):
     """H/d = 0.3 at dp = d/10: a wave of about the nominal height reaches the toe and runs up
-    between 0.15 d and the non-breaking law's 2.8 d (measured there on 2026-12-13: H/d = 0.246
-    at the toe, R/d = 0.234: the thin run-up tongue is not resolved at d/10)."""
+    between 0.15 d and the non-breaking law's 2.8 d (measured there on 2026-12-21 with the case's
+    SPS viscosity: H/d = 0.259 at the toe, R/d = 0.473; 0.234 with the alpha = 0.05 before)."""
     assert solitary_runup.main(["--H", "0.3", "--dp", "0.1", "--out", str(tmp_path), "--quiet"]) == 0
     H_toe, rmax, t, ru = solitary_runup.read_run(tmp_path / "solitary_runup" / "H0.3_dp0.1")
     assert 0.2 <= H_toe <= 0.4

@@ -99,6 +99,20 @@ def read_run(d):
     return H_toe, {n: float(np.nanmax(v)) for n, v in ru.items()}, t, ru
 
 
+def shoaling(d) -> float:
+    """The wave's largest elevation at G_slope (still depth 0.3 d) over that at the toe: a
+    non-breaking wave grows by Green's law (h_toe / h)^(1/4) = 1.35 there, a damped one less."""
+    import xarray as xr
+
+    with xr.open_dataset(d / "gauges.nc") as g:
+        names = [str(s) for s in g["station_name"].values]
+        eta = {n: np.asarray(g["eta"].values[:, k], float) for k, n in enumerate(names)}
+    return float(np.nanmax(eta["G_slope"]) / np.nanmax(eta["G_toe"]))
+
+
+GREEN_SLOPE = (1.0 / 0.3) ** 0.25   # Green's law from the toe (depth d) to G_slope (0.3 d)
+
+
 def report(outputs: list[Path], figdir: Path) -> str:
     import matplotlib
 
@@ -114,13 +128,16 @@ def report(outputs: list[Path], figdir: Path) -> str:
     hb = synolakis_breaking(COT)
     lines = ["## Solitary wave run-up on a 1:19.85 beach (Synolakis 1987)", "",
              "`cases/solitary_runup.toml`: d = 1 m, flat bed 12 d, then the 1:19.85 plane beach; Goring piston; "
-             "artificial viscosity alpha = 0.05, Molteni delta = 0.1, double precision, dynamic no-slip walls. "
+             "viscosity: water's with the SPS eddy viscosity (artificial alpha = 0.05 before 2026-12-21 22:30 UTC; each "
+             "run's in the table), Molteni delta = 0.1, double precision, dynamic no-slip walls. "
              "R = the largest run-up (shoreline elevation above the still water) of the run-up line wet at a water "
              "thickness of 1 dp (and of 2 dp); H/d nominal (the paddle's) and as measured at the toe. Synolakis' law "
              f"R/d = 2.831 sqrt(cot beta) (H/d)^1.25 holds for non-breaking waves, H/d < {hb:.3f} here; above, it "
              "overpredicts (the waves break). Command: `python validation/solitary_runup.py --H 0.3,0.1`.", ""]
-    table = ["| run | dp/d | particles | simulated (s) | steps | wall (s) | particle-steps | machine | H/d nominal | H/d at toe | "
-             "R/d (1 dp) | R/d (2 dp) | R/d at rest (1 dp) | law R/d | (R - law)/law (1 dp) |", "|" + "---|" * 15]
+    table = ["| run | dp/d | viscosity | particles | simulated (s) | steps | wall (s) | particle-steps | machine | H/d nominal | "
+             f"H/d at toe | H at 0.3 d / H at toe (Green {GREEN_SLOPE:.2f}) | "
+             "R/d (1 dp) | R/d (2 dp) | R/d at rest (1 dp) | law R/d | (R - law)/law (1 dp) |", "|" + "---|" * 17]
+    nonbreaking = []   # the runs below the breaking limit: Synolakis' law is their reference
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(12, 4.8))
     hh = np.logspace(-2.2, np.log10(0.5), 100)
     ax.loglog(hh, synolakis_runup(hh, COT), "k-", label="2.831 sqrt(cot b) (H/d)^1.25 (non-breaking)")
@@ -136,10 +153,15 @@ def report(outputs: list[Path], figdir: Path) -> str:
         note = "" if reached else f" (stopped at t = {info['t_end']:.3g} s of {info['t_target']:.3g})"
         if wall_slip(d) == "free_slip":
             note += " (free-slip walls)"
-        table.append(f"| {info['label']}{note} | {info['dp_over_d']:g} | {info['n_particles']} | {info['t_end']:.3g} | "
-                     f"{info['steps']} | {info['wall_s']:.0f} | {info['particle_steps']:.3g} | {info['machine']} | {Hn:g} | "
-                     f"{H_toe:.3f} | {rmax['R_1dp']:.3f} | {rmax['R_2dp']:.3f} | {rest:.3f} | {law:.3f} | "
-                     f"{100 * (rmax['R_1dp'] - law) / law:+.0f} % |")
+        grow = shoaling(d)
+        table.append(f"| {info['label']}{note} | {info['dp_over_d']:g} | {common.viscosity_of(d)} | {info['n_particles']} | "
+                     f"{info['t_end']:.3g} | {info['steps']} | {info['wall_s']:.0f} | {info['particle_steps']:.3g} | "
+                     f"{info['machine']} | {Hn:g} | {H_toe:.3f} | {grow:.2f} | {rmax['R_1dp']:.3f} | {rmax['R_2dp']:.3f} | "
+                     f"{rest:.3f} | {law:.3f} | {100 * (rmax['R_1dp'] - law) / law:+.0f} % |")
+        if Hn < hb and reached:
+            nonbreaking.append(f"{info['label']}{note} ({common.viscosity_of(d)}): R/d {rmax['R_1dp']:.3f} = "
+                               f"{rmax['R_1dp'] / law:.2f} of the law's {law:.3f}, shoaling to 0.3 d {grow:.2f} "
+                               f"of Green's {GREEN_SLOPE:.2f}")
         if reached:
             reached_runs.append((Hn, info["dp_over_d"], info["label"] + note, rmax["R_1dp"]))
         key = info["dp_over_d"]
@@ -174,6 +196,12 @@ def report(outputs: list[Path], figdir: Path) -> str:
                    "; ".join(f"H/d {Hn:g}: " + ", ".join(f"{lbl} R/d {r:.3f}" for h, dp, lbl, r in reached_runs
                                                           if h == Hn and dp == finest[Hn])
                              + f" (law {float(synolakis_runup(Hn, COT)):.3f})" for Hn in heights), None)
+    if nonbreaking:
+        table += ["", f"Non-breaking waves (H/d < {hb:.3f}, where the law is the reference): " + "; ".join(nonbreaking)
+                  + ". A wave that reaches 0.3 d without growing as Green's law says has lost energy on the slope "
+                  "before its run-up; the rest of the deficit is the tongue's last few dp (R/dp = "
+                  + ", ".join(sorted({f"{float(synolakis_runup(h, COT)) / dp:.1f}" for h, dp, _, _ in reached_runs
+                                      if h < hb})) + " at the law's run-up)."]
     lines += ["![run-up](validation/solitary_runup.png)", "", *table, "",
               "R/d at rest: what the run-up line reads on the still water before the wave arrives (the bias of the "
               "wet-column threshold at this dp). At dp = d/10 the wave loses height on its way (see H/d at the toe) and "
@@ -188,7 +216,15 @@ def report(outputs: list[Path], figdir: Path) -> str:
               "2026-12-13, in the report of commit 10b0041) 0.094 and 0.304 (the latter stopped at t = 14.7 s, after "
               "its maximum): the free-slip run-up is 1.5 times the no-slip one at both heights. The 2 dp threshold "
               "reads much less at d/25 (0.21-0.22 and 0.105): the tongue at the maximum is one or two particles "
-              "thick, so R/d at 1 dp is the run-up of that tongue.", ""]
+              "thick, so R/d at 1 dp is the run-up of that tongue. The viscosity matters more than the walls: "
+              "alpha = 0.05 (the case's until 2026-12-21) acts as nu = alpha h c0 / 8, 0.018 m^2/s at d/10 and "
+              "7.2e-3 at d/50, whose boundary layer over a 5 s wave, sqrt(nu t) = 0.19-0.3 m, fills the shoaling "
+              "column. At H/d = 0.3 and d/10 water's viscosity runs up to R/d = 0.443 and SPS (the case's now) to "
+              "0.473, against 0.234 with alpha (CPU, 2026-12-21); at H/d = 0.03 and d/50 (H200) water's viscosity "
+              "runs up to 0.060 against 0.007, and the wave grows on the slope to 0.94 of Green's law against "
+              "0.78. What remains short of the non-breaking law is resolution: at d/50 the waves of H/d 0.0185-0.03 "
+              "are 0.9-1.5 dp high and their run-up 4-8 dp, where the regular waves needed H/dp >= 8 to stop "
+              "losing height.", ""]
     return "\n".join(lines)
 
 
