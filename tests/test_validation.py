@@ -13,6 +13,7 @@ from gsph.analysis import validation as V
 from conftest import ROOT
 
 sys.path.insert(0, str(ROOT / "validation"))
+import common  # noqa: E402
 import dambreak2d  # noqa: E402
 import report  # noqa: E402
 import solitary_runup  # noqa: E402
@@ -205,6 +206,30 @@ def test_spheric2_impact_pulse_and_running_load():
     coarse = t[::10]
     m1 = spheric2.metrics(coarse, {g: v[::10] for g, v in H.items()}, coarse, {"P1": (plateau + spike)[::10]}, data)
     assert not any("width" in k for k in m1) and any("running mean" in k for k in m1)
+
+
+def test_run_case_restart_continues_a_stopped_run(tmp_path):
+    """--restart (common.run_case): a run stopped by its wall-time limit continues from its
+    checkpoint to the end of an uninterrupted run (steps, t, gauge series), and run.json counts
+    both segments; without a checkpoint it is an ordinary run."""
+    import xarray as xr
+
+    case = common.CASES / "standingwave2d.toml"
+    ov = ["sph.dp=0.04", "time.t_end=0.1", "output.particles.dt=0.0"]
+    whole = common.run_case(case, ov, "cpu", tmp_path / "whole", "whole", quiet=True, restart=True)
+    assert "segments" not in common.read_run(tmp_path / "whole")
+    cut = common.run_case(case, ov + ["run.wall_time_limit=1e-6"], "cpu", tmp_path / "cut", "cut", quiet=True)
+    assert cut.stop_reason is not None and cut.t < 0.05
+    again = common.run_case(case, ov, "cpu", tmp_path / "cut", "cut", quiet=True, restart=True)
+    info, ref = common.read_run(tmp_path / "cut"), common.read_run(tmp_path / "whole")
+    assert again.stop_reason is None and again.t == pytest.approx(whole.t)
+    assert info["segments"] == 2 and info["steps"] == ref["steps"] and info["wall_s"] > 0
+    with xr.open_dataset(tmp_path / "whole" / "gauges.nc") as a, xr.open_dataset(tmp_path / "cut" / "gauges.nc") as b:
+        assert b["eta"].shape == a["eta"].shape
+        np.testing.assert_allclose(b["eta"].values, a["eta"].values, atol=1e-4)
+    # a finished run, asked again, starts from the beginning (not from its last stop)
+    common.run_case(case, ov, "cpu", tmp_path / "cut", "cut", quiet=True, restart=True)
+    assert "segments" not in common.read_run(tmp_path / "cut") and common.read_run(tmp_path / "cut")["steps"] == ref["steps"]
 
 
 def test_solitary_runup_duration():

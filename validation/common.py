@@ -31,6 +31,9 @@ def parser(description: str, default_out: str) -> argparse.ArgumentParser:
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="extra case overrides, as for gsph --set")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p.add_argument("--restart", action="store_true",
+                   help="continue each run from the newest checkpoint in its output directory (a run stopped by "
+                        "a deadline or wall-time limit); its run.json adds up the segments' cost")
     return p
 
 
@@ -60,19 +63,29 @@ def git_commit() -> str:
         return "unknown"
 
 
-def run_case(case_path, overrides, backend: str, out_dir, label: str, quiet: bool = False, extra: dict | None = None):
+def run_case(case_path, overrides, backend: str, out_dir, label: str, quiet: bool = False, extra: dict | None = None,
+             restart: bool = False):
     """Run one case (gsph's own time loop and output writers) into out_dir and write
-    out_dir/run.json with its cost; returns the Simulation."""
+    out_dir/run.json with its cost; returns the Simulation. With `restart`, a run that a
+    deadline stopped (its checkpoint in out_dir/checkpoint, run.json's "stopped") continues from
+    where it stopped, and run.json counts the steps and wall time of every segment; a finished
+    run starts again."""
     from gsph import backend as backends
     from gsph.case import load_case
+    from gsph.io.checkpoint import resolve_restart
     from gsph.simulation import Simulation
 
     out_dir = Path(out_dir)
     case = load_case(case_path, list(overrides) + [f"run.backend={json.dumps(backend)}",
                                                     f"output.dir={json.dumps(str(out_dir))}"])
+    prev = json.loads((out_dir / "run.json").read_text()) if restart and (out_dir / "run.json").exists() else {}
+    # a run that finished starts again; one that stopped (or left no run.json) continues
+    found = resolve_restart("auto", out_dir) if restart and prev.get("stopped", True) else None
     be = backends.select(case.run.backend)
     t0 = time.perf_counter()
     sim = Simulation(case, backend=be, log=(lambda m: None) if quiet else None)
+    if found:
+        sim.restore(found[0])
     sim.run(progress=not quiet)
     wall = time.perf_counter() - t0
     n = sim.n_particles
@@ -88,6 +101,11 @@ def run_case(case_path, overrides, backend: str, out_dir, label: str, quiet: boo
         "precision": case.physics.precision, "c0": float(sim.c0), "commit": git_commit(),
         "date": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
     }
+    info["stopped"] = sim.stop_reason is not None
+    if found:   # the whole run's cost: this segment and the ones before it
+        info["segments"] = int(prev.get("segments", 1)) + 1
+        for k in ("steps", "particle_steps", "wall_s", "loop_wall_s"):
+            info[k] = type(info[k])(info[k] + prev.get(k, 0))
     info.update(extra or {})
     (out_dir / "run.json").write_text(json.dumps(info, indent=1) + "\n")
     return sim

@@ -64,7 +64,7 @@ def main(argv=None):
         label = f"a{n}" + (f"_{args.tag}" if args.tag else "")
         out = Path(args.out) / "dambreak2d" / label
         common.run_case(common.CASES / "dambreak2d.toml", overrides(n, args.overrides), args.backend, out,
-                        label, args.quiet, {"a_over_dp": n, "variant": args.tag or "default"})
+                        label, args.quiet, {"a_over_dp": n, "variant": args.tag or "default"}, restart=args.restart)
         print(f"dambreak2d: {label} done: {out}", flush=True)
     return 0
 

@@ -62,7 +62,7 @@ def main(argv=None):
     label = f"{args.case}{args.dim}d_dp{case.sph.dp:g}" + (f"_{args.tag}" if args.tag else "")
     out = Path(args.out) / NAME / label
     sim = common.run_case(path, extra, args.backend, out, label, args.quiet,
-                          {"t_target": case.time.t_end, "scene": args.case})
+                          {"t_target": case.time.t_end, "scene": args.case}, restart=args.restart)
     print(f"{NAME}: {label} done (t = {sim.t:.3g} s): {out}", flush=True)
     return 0
 

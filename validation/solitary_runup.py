@@ -71,7 +71,8 @@ def main(argv=None):
         out = Path(args.out) / "solitary_runup" / label
         t_end = args.t_end or t_end_for(H)
         sim = common.run_case(common.CASES / "solitary_runup.toml", overrides(H, args.dp, extra, t_end), args.backend, out,
-                              label, args.quiet, {"H_over_d": H, "dp_over_d": args.dp, "t_target": t_end})
+                              label, args.quiet, {"H_over_d": H, "dp_over_d": args.dp, "t_target": t_end},
+                              restart=args.restart)
         print(f"solitary_runup: {label} done (t = {sim.t:.3g} s of {t_end:.3g}): {out}", flush=True)
     return 0
 

@@ -66,7 +66,7 @@ def main(argv=None):
     if args.wall_time_limit:
         extra.append(f"run.wall_time_limit={args.wall_time_limit!r}")
     common.run_case(common.CASES / "spheric_test2.toml", overrides(args.dp, args.t_end, extra), args.backend,
-                    out, label, args.quiet)
+                    out, label, args.quiet, restart=args.restart)
     print(f"spheric2: {label} done: {out}", flush=True)
     return 0
 

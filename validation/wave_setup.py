@@ -52,7 +52,7 @@ def main(argv=None):
     label = f"dp{args.dp:g}" + (f"_{args.tag}" if args.tag else "")
     out = Path(args.out) / "wave_setup" / label
     sim = common.run_case(common.CASES / "wave_setup.toml", extra, args.backend, out, label, args.quiet,
-                          {"t_target": args.t_end})
+                          {"t_target": args.t_end}, restart=args.restart)
     print(f"wave_setup: {label} done (t = {sim.t:.3g} s): {out}", flush=True)
     return 0
 

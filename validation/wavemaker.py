@@ -127,7 +127,8 @@ def main(argv=None):
             lay = layout(kh, DEPTH, periods, args.wavelengths)
             sim = common.run_case(out / "case.toml", args.overrides, args.backend, out, label, args.quiet,
                                   {"kind": kind, "kh": kh, "n": n, "depth": DEPTH, "H": H_OVER_D[kh] * DEPTH,
-                                   "window": [lay["t0"], lay["t1"]], "h_over_dp": H_OVER_DP})
+                                   "window": [lay["t0"], lay["t1"]], "h_over_dp": H_OVER_DP},
+                                  restart=args.restart)
             print(f"wavemaker: {label} done (t = {sim.t:.3g} s): {out}", flush=True)
     return 0
 
