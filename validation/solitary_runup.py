@@ -129,7 +129,7 @@ def report(outputs: list[Path], figdir: Path) -> str:
     hb = synolakis_breaking(COT)
     lines = ["## Solitary wave run-up on a 1:19.85 beach (Synolakis 1987)", "",
              "`cases/solitary_runup.toml`: d = 1 m, flat bed 12 d, then the 1:19.85 plane beach; Goring piston; "
-             "viscosity: water's with the SPS eddy viscosity (artificial alpha = 0.05 before 2026-12-21 22:30 UTC; each "
+             "viscosity: water's with the SPS eddy viscosity (artificial alpha = 0.05 until 2026-12-21; each "
              "run's in the table), Molteni delta = 0.1, double precision, dynamic no-slip walls. "
              "R = the largest run-up (shoreline elevation above the still water) of the run-up line wet at a water "
              "thickness of 1 dp (and of 2 dp); H/d nominal (the paddle's) and as measured at the toe. Synolakis' law "
