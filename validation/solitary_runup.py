@@ -83,15 +83,22 @@ def wall_slip(d) -> str:
     return str(common.resolved_case(d).get("physics", {}).get("wall_slip", "no_slip"))
 
 
+def gauge_eta(d) -> dict:
+    """Each gauge's elevation series (gauges.nc), by station name."""
+    import xarray as xr
+
+    with xr.open_dataset(d / "gauges.nc") as g:
+        names = [str(s) for s in g["station_name"].values]
+        return {n: np.asarray(g["eta"].values[:, k], float) for k, n in enumerate(names)}
+
+
 def read_run(d):
     """(generated H/d at the toe, dict line -> max R/d, t, runup series dict, t_target reached)."""
     import xarray as xr
 
     from gsph.analysis.waves import seconds
 
-    with xr.open_dataset(d / "gauges.nc") as g:
-        names = [str(s) for s in g["station_name"].values]
-        eta = {n: np.asarray(g["eta"].values[:, k], float) for k, n in enumerate(names)}
+    eta = gauge_eta(d)
     with xr.open_dataset(d / "runup.nc") as r:
         names = [str(s) for s in r["station_name"].values]
         t = seconds(r["runup"])
@@ -103,11 +110,7 @@ def read_run(d):
 def shoaling(d) -> float:
     """The wave's largest elevation at G_slope (still depth 0.3 d) over that at the toe: a
     non-breaking wave grows by Green's law (h_toe / h)^(1/4) = 1.35 there, a damped one less."""
-    import xarray as xr
-
-    with xr.open_dataset(d / "gauges.nc") as g:
-        names = [str(s) for s in g["station_name"].values]
-        eta = {n: np.asarray(g["eta"].values[:, k], float) for k, n in enumerate(names)}
+    eta = gauge_eta(d)
     return float(np.nanmax(eta["G_slope"]) / np.nanmax(eta["G_toe"]))
 
 
