@@ -39,6 +39,7 @@ VARIANTS = {
     "diffusion molteni": ['physics.diffusion="molteni"'],
     "diffusion ferrari": ['physics.diffusion="ferrari"'],
     "diffusion fourtakas": ['physics.diffusion="fourtakas"'],
+    "diffusion antuono": ['physics.diffusion="antuono"'],
     "shepard factor": ["physics.shepard=true"],
     "density re-init shepard /30": ['physics.density_reinit="shepard"', "physics.reinit_every=30"],
     "density re-init mls /30": ['physics.density_reinit="mls"', "physics.reinit_every=30"],

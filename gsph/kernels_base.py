@@ -153,9 +153,10 @@ class KernelsBase:
 
     def forces_rows(self, ws, posm, velr, acc, idx, m: int):
         """The force pass of the particles idx[:m] only (the same compiled physics as `forces`;
-        a model with a neighbour pre-pass, mDBC or SPS, needs the whole pass: not here)."""
-        if self.models.mdbc or self.models.sps:
-            raise RuntimeError("forces_rows: mDBC and SPS run a pre-pass over every particle; use forces")
+        a model with a neighbour pre-pass, mDBC, SPS or Antuono's diffusion, needs the whole pass: not here)."""
+        if self.models.prepass:
+            raise RuntimeError("forces_rows: mDBC, SPS and Antuono's diffusion run a pre-pass over every particle; "
+                               "use forces")
         if self._launch_forces_rows is None:
             self._launch_forces_rows = self.backend.rows_launcher(self.force_fn)
         self._launch_forces_rows(m, idx, posm, velr, ws.state.kind, ws.cellid, ws.offset, ws.gridn, ws.prm,

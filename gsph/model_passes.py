@@ -1,5 +1,6 @@
 """The passes of the model menu beside the force pass, launched only where the scene's `Physics`
-chose their model: the mDBC wall pass and the SPS strain-rate pass before every force pass, the
+chose their model: the mDBC wall pass, the SPS strain-rate pass and the density-gradient pass
+of Antuono's diffusion before every force pass, the
 XSPH position shift and the particle shifting after every step, the Shepard or MLS density
 re-initialisation every N steps (compiled when the run is set up, so that the step that first
 runs it carries no compilation).
@@ -20,10 +21,13 @@ class ModelPasses:
         self.F = phys.float_type
         self.layout = pairs.aux_layout(phys)
         self.sps = phys.viscosity == "sps"
+        self.density_gradient = phys.diffusion == "antuono"
         self.xsph = bool(phys.xsph)
         self.shifting = bool(phys.shifting)
         self.reinit = phys.density_reinit != "none"
         self.mdbc = phys.boundary == "mdbc"
+        # a neighbour pass over every particle before each force pass (no split force pass)
+        self.prepass = self.mdbc or self.sps or self.density_gradient
         self.compiled = []
         b = backend
         if self.mdbc:
@@ -32,6 +36,9 @@ class ModelPasses:
         if self.sps:
             self.launch_strain = b.launcher(pairs.make_strain_particle(phys, jit))
             self.compiled.append("sps_strain")
+        if self.density_gradient:
+            self.launch_density_gradient = b.launcher(pairs.make_density_gradient_particle(phys, jit))
+            self.compiled.append("density_gradient")
         if self.xsph:
             self.launch_xsph = b.launcher(pairs.make_aux_move(phys, "xsph", jit))
             self.compiled.append("xsph_shift")
@@ -80,6 +87,9 @@ class ModelPasses:
                              ws.state.pid, ws.wgeo, ws.aux)
         if self.sps:
             self.launch_strain(ws.n, posm, velr, ws.state.kind, ws.cellid, ws.offset, ws.gridn, ws.prm, ws.aux)
+        if self.density_gradient:
+            self.launch_density_gradient(ws.n, posm, velr, ws.state.kind, ws.cellid, ws.offset, ws.gridn, ws.prm,
+                                         ws.aux)
 
     def after_step(self, ws, dt, step, refresh=None):
         """After step number `step` (1-based) of length dt; the cell lists of that step still

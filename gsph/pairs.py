@@ -87,15 +87,17 @@ P_PLANES = len(PARAM_NAMES)
 def aux_layout(phys):
     """Columns of the per-particle auxiliary array `aux` (n, width): the SPS stress tau/rho
     (xx, xy, xz, yy, yz, zz), written by the strain pass before the forces, the XSPH
-    correction (3), written by the force pass, and the particle shift (3), written by the
-    shifting pass after the step. width 0: no model uses it (the workspace then
-    holds a 1 x 1 dummy, which nothing reads)."""
+    correction (3), written by the force pass, the particle shift (3), written by the
+    shifting pass after the step, and the renormalised density gradient (3) of Antuono's
+    diffusion, written by the density-gradient pass before the forces. width 0: no model
+    uses it (the workspace then holds a 1 x 1 dummy, which nothing reads)."""
     sps = phys.viscosity == "sps"
     tau = 0
     xsph = 6 if sps else 0
     shift = xsph + (3 if phys.xsph else 0)
-    width = shift + (3 if phys.shifting else 0)
-    return {"tau": tau, "xsph": xsph, "shift": shift, "width": width}
+    grad_rho = shift + (3 if phys.shifting else 0)
+    width = grad_rho + (3 if phys.diffusion == "antuono" else 0)
+    return {"tau": tau, "xsph": xsph, "shift": shift, "grad_rho": grad_rho, "width": width}
 
 
 def uses_morris(phys) -> bool:
@@ -343,6 +345,7 @@ def make_force_particle(phys, jit=_plain):
     SHEPARD = bool(phys.shepard)
     DIFFUSION = phys.diffusion != "none"
     FOURTAKAS = phys.diffusion == "fourtakas"
+    ANTUONO = phys.diffusion == "antuono"
     ARTIFICIAL = phys.viscosity == "artificial"
     LAMINAR = phys.viscosity in ("laminar", "sps")
     SPS = phys.viscosity == "sps"
@@ -368,6 +371,8 @@ def make_force_particle(phys, jit=_plain):
     T0 = np.uint32(lay["tau"]); X0 = np.uint32(lay["xsph"])
     T1 = np.uint32(T0 + 1); T2 = np.uint32(T0 + 2); T3 = np.uint32(T0 + 3); T4 = np.uint32(T0 + 4)
     T5 = np.uint32(T0 + 5); X1 = np.uint32(X0 + 1); X2 = np.uint32(X0 + 2)
+    G0 = np.uint32(lay["grad_rho"]); G1 = np.uint32(G0 + 1); G2 = np.uint32(G0 + 2)
+    HALF = F(0.5)
     FLUID_K = np.uint8(FLUID)
     WALL_K = np.uint8(WALL)
     w, dw = make_kernel(phys.kernel, F, jit)
@@ -383,7 +388,8 @@ def make_force_particle(phys, jit=_plain):
         def body(ctx, j, rx, ry, rz, r2, posm, velr, kind, arrays, acc):
             aux, pid, wgeo = arrays
             (ui, vi, wi, rhoi, pri, mi, inv_h, gnorm, wnorm, inv_rho0, B, c0, h, alpha, beta,
-             eta2, dcoef, two_mu, hyd, gx, gy, gz, wall_k, wall_r, txx, txy, txz, tyy, tyz, tzz) = ctx
+             eta2, dcoef, two_mu, hyd, gx, gy, gz, wall_k, wall_r, txx, txy, txz, tyy, tyz, tzz,
+             grx, gry, grz) = ctx
             drho, ax, ay, az, shep, xs, ys, zs = acc
             fluid_j = kind[j] == FLUID_K
             if not fluid_j:
@@ -411,8 +417,9 @@ def make_force_particle(phys, jit=_plain):
                         volk = mj / rhoi
                         if SHEPARD:
                             shep += volk * wnorm * w(q)
-                        if DIFFUSION and not FOURTAKAS:
-                            # Fourtakas: rho_k - rho_i less its hydrostatic part is zero
+                        if DIFFUSION and not FOURTAKAS and not ANTUONO:
+                            # Fourtakas: rho_k - rho_i less its hydrostatic part is zero; Antuono:
+                            # the mirror's hydrostatic extension is (nearly) i's own linear field
                             drho += diffuse(rhoi, rhoi + hyd * gr, r, r2, fgrad, volk, dcoef, eta2, ZERO)
                     if NO_SLIP and (ARTIFICIAL or LAMINAR):
                         r = math.sqrt(r2)
@@ -475,6 +482,9 @@ def make_force_particle(phys, jit=_plain):
                     if FOURTAKAS:
                         # hydrostatic part of rho_j - rho_i, linearised: -rho0 (g . x_ij) / c0^2
                         rho_h = -hyd * (gx * rx + gy * ry + gz * rz)
+                    if ANTUONO:
+                        # linear part of rho_j - rho_i: (<grad rho>_i + <grad rho>_j) . (x_j - x_i) / 2
+                        rho_h = -HALF * ((grx + aux[j, G0]) * rx + (gry + aux[j, G1]) * ry + (grz + aux[j, G2]) * rz)
                     drho += diffuse(rhoi, rhoj, r, r2, fgrad, volj, dcoef, eta2, rho_h)
                 if XSPH and fluid_j:
                     cx = TWO * mj / (rhoi + rhoj) * wq
@@ -508,10 +518,13 @@ def make_force_particle(phys, jit=_plain):
         gx = ZERO; gy = ZERO; gz = ZERO
         if FOURTAKAS or MIRROR:
             gx = prm[P_GX]; gy = prm[P_GY]; gz = prm[P_GZ]
+        grx = ZERO; gry = ZERO; grz = ZERO
+        if ANTUONO:
+            grx = aux[i, G0]; gry = aux[i, G1]; grz = aux[i, G2]
         ctx = (ui, vi, wi, rhoi, pri, mi, prm[P_INV_H], prm[P_GNORM], prm[P_WNORM],
                inv_rho0, B, prm[P_C0], prm[P_H], prm[P_ALPHA], prm[P_BETA], prm[P_ETA2], prm[P_DHC0],
                prm[P_TWO_MU], prm[P_HYD], gx, gy, gz, prm[P_WALL_K], prm[P_WALL_R],
-               txx, txy, txz, tyy, tyz, tzz)
+               txx, txy, txz, tyy, tyz, tzz, grx, gry, grz)
         zero8 = (ZERO, ZERO, ZERO, ZERO, ZERO, ZERO, ZERO, ZERO)
         if fluid_i:
             drho, ax, ay, az, shep, xs, ys, zs = gather_fluid(
@@ -641,6 +654,69 @@ def make_strain_particle(phys, jit=_plain):
         aux[i, np.uint32(T0 + np.uint32(5))] = t[5]
 
     return jit(strain_particle)
+
+
+def make_density_gradient_particle(phys, jit=_plain):
+    """Antuono's diffusion, the pass before the forces: the renormalised density gradient of
+    fluid particle i into aux[i, grad_rho ...] (Antuono et al. 2010; Randles & Libersky 1996):
+    <grad rho>_i = A^-1 b, b = sum_j V_j (rho_j - rho_i) grad_i W_ij, A = sum_j V_j grad_i W_ij
+    (x) (x_j - x_i) = -sum_j V_j fgrad x_ij (x) x_ij (symmetric), over the fluid neighbours: a
+    linear density field gives its exact gradient, also where the free surface cuts the kernel.
+    Where A is ill-conditioned (|det A| below a fraction of a full support's: a splash, a lone
+    particle) the gradient is b, uncorrected. Walls hold zero (the diffusion is fluid-fluid)."""
+    from .physics.correction import GRADIENT_DET_FRACTION, make_det3
+
+    F = phys.float_type
+    ZERO = F(0.0)
+    U0 = np.uint32(0); U1 = np.uint32(1); U2 = np.uint32(2); U3 = np.uint32(3)
+    G0 = np.uint32(aux_layout(phys)["grad_rho"]); G1 = np.uint32(G0 + U1); G2 = np.uint32(G0 + U2)
+    FLUID_K = np.uint8(FLUID)
+    THREE_D = phys.dim == 3
+    # a full support gives A = I (the kernel's normalisation): det 1
+    LIMIT = F(GRADIENT_DET_FRACTION)
+    w, dw = make_kernel(phys.kernel, F, jit)
+    det3 = make_det3(F, jit)
+
+    def body(ctx, j, rx, ry, rz, r2, posm, velr, kind, aux, acc):
+        rhoi, inv_h, gnorm = ctx
+        if kind[j] != FLUID_K:
+            return acc
+        r = math.sqrt(r2)
+        # V_j grad_i W = c (x_i - x_j)
+        c = F(posm[j, U3]) / velr[j, U3] * gnorm * dw(r * inv_h) / r
+        d = velr[j, U3] - rhoi
+        b0, b1, b2, a11, a12, a13, a22, a23, a33 = acc
+        return (b0 + c * d * rx, b1 + c * d * ry, b2 + c * d * rz,
+                a11 - c * rx * rx, a12 - c * rx * ry, a13 - c * rx * rz,
+                a22 - c * ry * ry, a23 - c * ry * rz, a33 - c * rz * rz)
+
+    gather = make_gather(phys, jit(body), jit)
+
+    def density_gradient_particle(i, posm, velr, kind, cellid, offset, gridn, prm, aux):
+        if kind[i] != FLUID_K:
+            aux[i, G0] = ZERO; aux[i, G1] = ZERO; aux[i, G2] = ZERO
+            return
+        b0, b1, b2, a11, a12, a13, a22, a23, a33 = gather(
+            i, posm, velr, kind, aux, cellid, offset, gridn, prm, (velr[i, U3], prm[P_INV_H], prm[P_GNORM]),
+            (ZERO, ZERO, ZERO, ZERO, ZERO, ZERO, ZERO, ZERO, ZERO))
+        g0 = b0; g1 = b1; g2 = b2
+        if THREE_D:
+            det = det3(a11, a12, a13, a12, a22, a23, a13, a23, a33)
+            if abs(det) >= LIMIT:
+                # A symmetric: A^-1 = cofactors / det
+                c11 = a22 * a33 - a23 * a23; c12 = a13 * a23 - a12 * a33; c13 = a12 * a23 - a13 * a22
+                c22 = a11 * a33 - a13 * a13; c23 = a12 * a13 - a11 * a23; c33 = a11 * a22 - a12 * a12
+                g0 = (c11 * b0 + c12 * b1 + c13 * b2) / det
+                g1 = (c12 * b0 + c22 * b1 + c23 * b2) / det
+                g2 = (c13 * b0 + c23 * b1 + c33 * b2) / det
+        else:
+            det = a11 * a22 - a12 * a12
+            if abs(det) >= LIMIT:
+                g0 = (a22 * b0 - a12 * b1) / det
+                g1 = (a11 * b1 - a12 * b0) / det
+        aux[i, G0] = g0; aux[i, G1] = g1; aux[i, G2] = g2
+
+    return jit(density_gradient_particle)
 
 
 def make_shepard_density(phys, jit=_plain):

@@ -60,7 +60,9 @@ def max_decay(case) -> tuple[float, str]:
     one_minus_cos = 1.0 - np.cos(waves @ r.T)                      # (modes, neighbours)
     base = vol * -fgrad * dist**2 / (dist**2 + eta2)
     terms = {}
-    if p.diffusion in ("molteni", "fourtakas"):
+    # Antuono's term is Molteni's less the linear part of the difference, which vanishes for the
+    # grid-scale modes that set this limit (their renormalised gradient is zero): Molteni's bound
+    if p.diffusion in ("molteni", "fourtakas", "antuono"):
         terms["density diffusion"] = dt * 2.0 * p.delta * h * case.c0 * (one_minus_cos @ base).max()
     elif p.diffusion == "ferrari":
         terms["density diffusion"] = dt * p.delta * case.c0 * (one_minus_cos @ (vol * -fgrad * dist)).max()

@@ -1,6 +1,7 @@
 """The CUDA kernels of the model menu (in the simulator, tiny sizes) give the CPU backend's
-state after a few steps: SPS strain pass, Fourtakas diffusion, XSPH shift, particle shifting
-and Shepard re-initialisation in a small dam break; periodic x, Monaghan-Kajtar walls, Ferrari diffusion and
+state after a few steps: SPS strain pass, Antuono's diffusion (its density-gradient pass), XSPH
+shift, particle shifting and Shepard re-initialisation in a small dam break (aux holds all four
+models' columns); periodic x, Monaghan-Kajtar walls, Ferrari diffusion and
 laminar viscosity in a channel with a tilted gravity."""
 
 import numpy as np
@@ -17,7 +18,7 @@ def _cases():
     dam = tank_case(dim=2, dp=0.02, width=0.3, depth=0.2, height=0.3, precision="double",
                     fluid_hi=[0.12, 0.2], tank={"wall_layers": 2}, sph={"kernel": "quadratic"},
                     time={"t_end": 1.0, "max_steps": 4},
-                    physics={"precision": "double", "viscosity": "sps", "nu": 1e-4, "diffusion": "fourtakas",
+                    physics={"precision": "double", "viscosity": "sps", "nu": 1e-4, "diffusion": "antuono",
                              "xsph": 0.5, "shifting": 2.0, "density_reinit": "shepard", "reinit_every": 2})
     channel = channel_case(n=8, width=0.1, depth=0.1, top_plate=False, gravity=(4.0, -8.0), nu=1e-3, c0=30.0,
                            sph={"kernel": "gaussian"}, time={"max_steps": 4},

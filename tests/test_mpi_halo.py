@@ -88,6 +88,7 @@ def test_halo_width_follows_the_reach_and_the_models():
         assert halo_width(dyn) == 1
         assert halo_width(sim('physics.boundary="dynamic"', CELLS_OF_H)) == 2
         assert halo_width(sim('physics.boundary="dynamic"', 'physics.viscosity="sps"')) == 2
+        assert halo_width(sim('physics.boundary="dynamic"', 'physics.diffusion="antuono"')) == 2
         m = sim()
         # the tank's side walls: three layers, the deepest 2.5 dp below the surface, normal along x
         assert mdbc_ghost_reach(m) == pytest.approx(5 * 0.02)
@@ -172,12 +173,15 @@ def test_density_reinit_two_ranks_match_one_rank(tmp_path):
 
 @needs_mpirun
 def test_sps_two_ranks_match_one_rank(tmp_path):
-    """SPS: the force pass reads the neighbours' stress from the strain pass, so a halo copy
-    needs its own neighbours too (halos of 2R columns; with R: 7e-8 m off after 150 steps)."""
+    """SPS and Antuono's diffusion: the force pass reads the neighbours' stress from the strain
+    pass and their density gradient from the gradient pass, so a halo copy needs its own
+    neighbours too (halos of 2R columns; SPS with R: 7e-8 m off after 150 steps). Both models in
+    one run (one compiled variant); halo_width's test checks each on its own."""
     case = tmp_path / "dambreak.toml"
     case.write_text(DAMBREAK)
     out = tmp_path / "s.npz"
-    sets = ["physics.c0=10", 'physics.viscosity="sps"', "physics.nu=1e-4", "decomp.balance_every=5"]
+    sets = ["physics.c0=10", 'physics.viscosity="sps"', "physics.nu=1e-4", 'physics.diffusion="antuono"',
+            "decomp.balance_every=5"]
     mpirun(2, DRIVER, case, out, "--steps", 150, *_sets(*sets))
     res = np.load(out)
     assert res["steps"][-1, 4] > 0

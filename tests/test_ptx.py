@@ -1,6 +1,6 @@
 """Single-precision hot kernels compiled to PTX (no GPU needed) hold no float64 arithmetic and
 no signed-index wraparound (`selp.b64`): the force kernel of each model choice, the mDBC wall
-pass, the MLS density pass and the particle shifting's pass. Compiled in a subprocess: the test session itself runs
+pass, the MLS density pass, the particle shifting's pass and Antuono's density-gradient pass. Compiled in a subprocess: the test session itself runs
 numba's CUDA simulator, which cannot emit PTX."""
 
 import json
@@ -24,6 +24,7 @@ for p in (Physics(dim=3, precision="single", diffusion="molteni"),
           Physics(dim=3, precision="single", boundary="lennard_jones", viscosity="laminar", wall_slip="no_slip"),
           Physics(dim=3, precision="single", boundary="monaghan_kajtar", wall_slip="free_slip", diffusion="molteni"),
           Physics(dim=3, precision="single", viscosity="sps", wall_slip="free_slip"),
+          Physics(dim=2, precision="single", diffusion="antuono", xsph=True),
           # cells of h (5^3 searched), also across periodic faces (the wrapped ranges of two cells)
           Physics(dim=3, precision="single", diffusion="molteni", cell_reach=2),
           Physics(dim=2, precision="single", periodic_x=True, periodic_y=True, cell_reach=2)):
@@ -40,7 +41,9 @@ for name, p in (("forces", Physics(dim=3, precision="single", boundary="mdbc")),
                 ("mls", Physics(dim=3, precision="single", density_reinit="mls")),
                 ("mls", Physics(dim=2, precision="single", density_reinit="mls", kernel="cubic_spline")),
                 ("shift", Physics(dim=3, precision="single", shifting=True, viscosity="sps", xsph=True)),
-                ("shift", Physics(dim=2, precision="single", shifting=True, periodic_x=True))):
+                ("shift", Physics(dim=2, precision="single", shifting=True, periodic_x=True)),
+                ("density_gradient", Physics(dim=3, precision="single", diffusion="antuono", viscosity="sps")),
+                ("density_gradient", Physics(dim=2, precision="single", diffusion="antuono", periodic_x=True))):
     ptx = force_kernel_ptx(p) if name == "forces" else model_pass_ptx(name, p)
     rows.append(dict(physics=f"{name} pass: " + p.describe(), f64=count_f64(ptx), selp=count_wraparound(ptx),
                      registers=registers(ptx)))

@@ -102,7 +102,8 @@ def registers(ptx: str, arch: str = "sm_90") -> int | None:
 
 def model_pass_ptx(name, phys, cc=(9, 0)) -> str:
     """PTX of a pass of the model menu: 'mdbc' (the mDBC wall pass), 'mls' or 'shepard' (the
-    density re-initialisation), 'shift' (the particle shifting's gather)."""
+    density re-initialisation), 'shift' (the particle shifting's gather), 'density_gradient' (Antuono's
+    diffusion's renormalised density gradient)."""
     from numba import cuda, types
 
     from ..backend import per_particle_kernel
@@ -119,6 +120,9 @@ def model_pass_ptx(name, phys, cc=(9, 0)) -> str:
     if name == "mdbc":
         fn = pairs.make_mdbc_wall(phys, jit)
         args = (p2, f2, types.uint8[::1], u32, u32, Fs[::1], Fs[::1], types.int64[::1], f2, f2)
+    elif name == "density_gradient":
+        fn = pairs.make_density_gradient_particle(phys, jit)
+        args = (p2, f2, types.uint8[::1], u32, u32, u32, Fs[::1], f2)
     elif name == "shift":
         fn = pairs.make_shift_particle(phys, jit)
         args = (p2, f2, types.uint8[::1], u32, u32, u32, Fs[::1], f2, Fs)

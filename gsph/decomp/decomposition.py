@@ -71,7 +71,7 @@ class Decomposition:
         self.cuda_aware = bool(options.cuda_aware) and self.backend.name == "cuda"
         # the force pass split around a host-staged halo refresh (see forces); its search reach
         models = sim.kernels.models
-        self.overlap = bool(options.overlap) and not (models.mdbc or models.sps or self.cuda_aware)
+        self.overlap = bool(options.overlap) and not (models.prepass or self.cuda_aware)
         self.reach = int(sim.phys.cell_reach)
         self.rows = None      # after a sort with overlap: (interior idx, m, the rest idx, m)
         self.fresh = None     # after a sort: the state arrays whose halo copies are current

@@ -9,6 +9,10 @@ particle (its mirror image across the wall surface) the fluid gives
 and (rho_g, -grad rho) = A^-1 b; the wall particle takes rho_g + grad rho . (x_b - x_g). Where
 |det A| < 1e-3 the zeroth-order (Shepard) value sum_j m_j W / sum_j V_j W is used instead.
 
+Renormalised gradient (Randles & Libersky 1996; Antuono et al. 2010's density diffusion):
+<grad f>_i = A^-1 sum_j V_j (f_j - f_i) grad_i W_ij, A = sum_j V_j grad_i W_ij (x) (x_j - x_i):
+exact for a linear f; uncorrected where |det A| < GRADIENT_DET_FRACTION (1 for a full support).
+
 MLS density (Dilts 1999, Colagrossi & Landrini 2003): rho_i = sum_j m_j W_ij (beta . p_ij),
 p_ij = (1, x_ij / h), beta = A^-1 e_1, A = sum_j V_j W_ij p_ij p_ij^T (i itself included):
 a linear density field is reproduced exactly. A is symmetric, so beta is the first row of its
@@ -22,6 +26,9 @@ import numpy as np
 
 MDBC_DET_LIMIT = 1e-3          # DualSPHysics' determinant limit of the first-order mDBC
 MLS_DET_FRACTION = 1e-2        # MLS: Shepard where det A < this fraction of a full support's
+# Antuono's renormalised density gradient: its matrix is I for a full support, about 1/2 in the
+# surface-normal direction at a free surface; below this determinant the gradient is uncorrected
+GRADIENT_DET_FRACTION = 0.1
 
 
 def _plain(fn):

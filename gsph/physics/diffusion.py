@@ -7,9 +7,15 @@ grad_i W = fgrad (x_i - x_j) (fgrad < 0), and return the contribution to d rho_i
              coef = delta c0 (Ferrari's original term is delta = 1).
   fourtakas  Fourtakas et al. (2019): Molteni-Colagrossi on the density difference less its
              hydrostatic part rho_h = rho_j^H - rho_i^H (supplied by the pair loop); coef = delta h c0.
+  antuono    Antuono et al. (2010, 2012), the delta-SPH term: Molteni-Colagrossi on the density
+             difference less its linear part rho_h = (<grad rho>_i + <grad rho>_j) . (x_j - x_i) / 2,
+             with the renormalised gradients of the density-gradient pass (the pair loop supplies
+             rho_h); coef = delta h c0. A linear density field (hydrostatic, or a wave's dynamic
+             pressure) gives no diffusion even where the kernel is cut by the free surface,
+             where Molteni's and Fourtakas' terms diffuse its gradient.
 """
 
-DIFFUSION_MODELS = ("none", "molteni", "ferrari", "fourtakas")
+DIFFUSION_MODELS = ("none", "molteni", "ferrari", "fourtakas", "antuono")
 
 
 def make_molteni(F, jit=lambda f: f):
@@ -48,8 +54,9 @@ def make_no_diffusion(F, jit=lambda f: f):
     return jit(none)
 
 
+# Antuono's term is Fourtakas' with the linear part of the difference for its hydrostatic part
 _MAKERS = {"molteni": make_molteni, "ferrari": make_ferrari, "fourtakas": make_fourtakas,
-           "none": make_no_diffusion}
+           "antuono": make_fourtakas, "none": make_no_diffusion}
 
 
 def make_diffusion(name, F, jit=lambda f: f):
@@ -60,7 +67,7 @@ def make_diffusion(name, F, jit=lambda f: f):
 
 def diffusion_coefficient(name, delta, h, c0):
     """The run-time coefficient `coef` of the model."""
-    if name in ("molteni", "fourtakas"):
+    if name in ("molteni", "fourtakas", "antuono"):
         return delta * h * c0
     if name == "ferrari":
         return delta * c0

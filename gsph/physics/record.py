@@ -23,7 +23,7 @@ class Physics:
     precision: str = "double"
     kernel: str = "wendland_c2"
     viscosity: str = "artificial"      # artificial | laminar | sps | none
-    diffusion: str = "none"            # none | molteni | ferrari | fourtakas
+    diffusion: str = "none"            # none | molteni | ferrari | fourtakas | antuono
     shepard: bool = False
     boundary: str = "dynamic"          # dynamic | mdbc | lennard_jones | monaghan_kajtar
     gamma: float = 7.0
