@@ -234,6 +234,23 @@ step_mpi() {     # issue 3: halo and migration share, overlap off/on, 2 ranks on
   OUT="$O/mpi" STEPS=${STEPS:-200} CELLS="2h" RUN_TIMEOUT=$(( ($(left) - 20) / 3 )) bash benchmarks/mpi_overlap.sh 2>&1 | tail -8
 }
 
+step_antuono() {  # issue 9: Antuono's diffusion against Fourtakas' on the regular wave (piston kh 1, three
+  # wavelengths, water's viscosity) at d/ANTUONO_N (default "24 40"), one run at a time; its cost per step
+  # on the 3D dam break (bench_models: the two variants with baselines between)
+  local V="$O/antuono"; mkdir -p "$V"
+  timeout "$(lim 120)" python3 benchmarks/bench_models.py --dp 0.005 --steps 150 \
+    --only "diffusion fourtakas" "diffusion antuono" --json "$O/models_antuono.json" > "$O/models_antuono.log" 2>&1
+  tail -6 "$O/models_antuono.log"
+  for n in ${ANTUONO_N:-24 40}; do
+    for dif in fourtakas antuono; do
+      [ "$(left)" -gt 60 ] || { echo "antuono: no time for n=$n $dif"; continue; }
+      timeout "$(lim 200)" python3 validation/wavemaker.py --backend cuda --kinds piston --kh 1 --n "$n" --wavelengths 3 \
+        --set "physics.diffusion=\"$dif\"" --out "$V/$dif" --quiet > "$V/${dif}_n$n.log" 2>&1
+      echo "antuono n=$n $dif rc=$?"; grep -v -i warn "$V/${dif}_n$n.log" | tail -1
+    done
+  done
+}
+
 # the image's own MPI (issue 3: CUDA-aware?) before our mpich wheel shadows it
 { env -u PYTHONPATH /usr/bin/python3 -c "from mpi4py import MPI; print(MPI.Get_library_version())";
   which ompi_info mpichversion mpirun; ompi_info --parsable --all 2>/dev/null | grep -i "cuda_support"; } > "$O/mpi.txt" 2>&1
