@@ -76,6 +76,15 @@ def test_antuono_smooths_a_noisy_field():
 
 
 def test_density_gradient_pass_only_with_antuono():
-    sim = Simulation(_case(diffusion="fourtakas"), backend=CPU(), write_output=False, log=lambda m: None)
-    assert "density_gradient" not in sim.kernels.models.compiled
-    assert pairs.aux_layout(sim.phys)["width"] == 0
+    from gsph.model_passes import ModelPasses
+    from gsph.physics.record import Physics
+
+    plain = lambda fn: fn  # noqa: E731  (nothing compiled)
+    for diffusion in ("none", "molteni", "ferrari", "fourtakas"):
+        phys = Physics(dim=2, diffusion=diffusion)
+        assert "density_gradient" not in ModelPasses(CPU(), phys, plain).compiled
+        assert pairs.aux_layout(phys)["width"] == 0
+    phys = Physics(dim=3, diffusion="antuono", viscosity="sps", xsph=True, shifting=True)
+    assert "density_gradient" in ModelPasses(CPU(), phys, plain).compiled
+    lay = pairs.aux_layout(phys)
+    assert (lay["grad_rho"], lay["width"]) == (12, 15)   # after tau (6), xsph (3), shift (3)
