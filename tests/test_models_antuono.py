@@ -17,13 +17,13 @@ RHO0 = 1000.0
 
 
 def _rates(case, field):
-    """(state, rho field set, grad_rho of the pass, drho/dt less its part without diffusion)
-    of a fluid at rest whose density is field(x, y); delta is a run-time parameter."""
+    """(simulation, state, grad_rho of the pass, drho/dt less its part without diffusion, delta h c0)
+    of a fluid at rest whose density is field(x) (x: (n, dim)); delta is a run-time parameter."""
     sim = Simulation(case, backend=CPU(), write_output=False, log=lambda m: None)
     sim.sort()
     ws, s = sim.ws, sim.ws.state
-    x, y = s.posm[:, 0].astype(np.float64), s.posm[:, 1].astype(np.float64)
-    s.velr[:, 3] = np.where(s.kind == 0, field(x, y), RHO0)
+    d = sim.case.domain.dim
+    s.velr[:, 3] = np.where(s.kind == 0, field(s.posm[:, :d].astype(np.float64)), RHO0)
     s.velr[:, :3] = 0.0
     out = []
     coef = float(ws.prm[pairs.P_DHC0])   # delta h c0
@@ -32,17 +32,18 @@ def _rates(case, field):
         sim.forces(s.posm, s.velr, s.acc)
         out.append(s.acc[:, 3].copy())
     g0 = pairs.aux_layout(sim.phys)["grad_rho"]
-    return sim, s, ws.aux[:, g0:g0 + 2].copy(), out[0] - out[1], coef
+    return sim, s, ws.aux[:, g0:g0 + d].copy(), out[0] - out[1], coef
 
 
-def _case(**physics):
-    return tank_case(dim=2, dp=0.02, width=0.3, depth=0.16, precision="double",
+def _case(dim=2, **physics):
+    return tank_case(dim=dim, dp=0.02, width=0.3 if dim == 2 else 0.12, depth=0.16, precision="double",
                      physics={"precision": "double", "diffusion": "antuono", "delta": 0.1, **physics})
 
 
-def test_antuono_gradient_is_exact_and_leaves_a_linear_field():
-    G = np.array([30.0, -55.0])   # kg/m^4: not the hydrostatic gradient, not along an axis
-    sim, s, grad, diff, coef = _rates(_case(), lambda x, y: RHO0 + G[0] * x + G[1] * y)
+@pytest.mark.parametrize("dim", [2, 3])
+def test_antuono_gradient_is_exact_and_leaves_a_linear_field(dim):
+    G = np.array([30.0, -55.0, 20.0][:dim])   # kg/m^4: not the hydrostatic gradient, not along an axis
+    sim, s, grad, diff, coef = _rates(_case(dim), lambda x: RHO0 + x @ G)
     assert "density_gradient" in sim.kernels.models.compiled
     fluid = s.kind == 0
     assert fluid.sum() > 100
@@ -50,17 +51,17 @@ def test_antuono_gradient_is_exact_and_leaves_a_linear_field():
     np.testing.assert_array_equal(grad[~fluid], 0.0)
     # delta h c0 |G| / h is the scale of Molteni's term on this field at a cut kernel
     assert np.abs(diff[fluid]).max() < 1e-9 * coef * np.linalg.norm(G) / sim.case.h
-    # the surface layer is there: its kernel is cut (Shepard sum well below 1)
-    top = s.posm[fluid, 1].max()
-    assert np.sum(s.posm[fluid, 1] > top - 0.5 * sim.case.sph.dp) >= 10
+    # the surface layer is there (its kernel cut by the free surface), and the tank's corners
+    top = s.posm[fluid, dim - 1].max()
+    assert np.sum(s.posm[fluid, dim - 1] > top - 0.5 * sim.case.sph.dp) >= 6 ** (dim - 1)
 
 
 def test_antuono_smooths_a_noisy_field():
     rng = np.random.default_rng(3)
     noise = {}
 
-    def field(x, y):
-        n = rng.normal(0.0, 0.5, x.shape)
+    def field(x):
+        n = rng.normal(0.0, 0.5, x.shape[0])
         noise["n"] = n
         return RHO0 + n
 

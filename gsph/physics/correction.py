@@ -27,8 +27,10 @@ import numpy as np
 MDBC_DET_LIMIT = 1e-3          # DualSPHysics' determinant limit of the first-order mDBC
 MLS_DET_FRACTION = 1e-2        # MLS: Shepard where det A < this fraction of a full support's
 # Antuono's renormalised density gradient: its matrix is I for a full support, about 1/2 in the
-# surface-normal direction at a free surface; below this determinant the gradient is uncorrected
-GRADIENT_DET_FRACTION = 0.1
+# surface-normal direction at a free surface, det about 1/8 in a corner of a 3D tank (an octant of
+# the kernel; less on the lattice: 0.1 left 64 of a small tank's 288 particles uncorrected); below
+# this determinant (a thin film, a splash) the gradient is uncorrected
+GRADIENT_DET_FRACTION = 0.01
 
 
 def _plain(fn):
