@@ -21,7 +21,7 @@ class ModelPasses:
         self.F = phys.float_type
         self.layout = pairs.aux_layout(phys)
         self.sps = phys.viscosity == "sps"
-        self.density_gradient = phys.diffusion == "antuono"
+        self.density_gradient = pairs.uses_density_gradient(phys)
         self.xsph = bool(phys.xsph)
         self.shifting = bool(phys.shifting)
         self.reinit = phys.density_reinit != "none"

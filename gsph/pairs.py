@@ -96,7 +96,7 @@ def aux_layout(phys):
     xsph = 6 if sps else 0
     shift = xsph + (3 if phys.xsph else 0)
     grad_rho = shift + (3 if phys.shifting else 0)
-    width = grad_rho + (3 if phys.diffusion == "antuono" else 0)
+    width = grad_rho + (3 if uses_density_gradient(phys) else 0)
     return {"tau": tau, "xsph": xsph, "shift": shift, "grad_rho": grad_rho, "width": width}
 
 
@@ -104,6 +104,12 @@ def uses_morris(phys) -> bool:
     """No-slip laminar viscosity with dynamic boundaries: Morris et al.'s (1997) extrapolated
     wall velocity, which needs each wall particle's normal and depth (`wgeo`, by particle id)."""
     return phys.viscosity in ("laminar", "sps") and phys.boundary == "dynamic" and phys.wall_slip == "no_slip"
+
+
+def uses_density_gradient(phys) -> bool:
+    """Antuono's diffusion: the renormalised density gradient of every particle, from a neighbour
+    pass before each force pass (`make_density_gradient_particle`, into aux)."""
+    return phys.diffusion == "antuono"
 
 
 def uses_wall_geometry(phys) -> bool:
@@ -674,7 +680,7 @@ def make_density_gradient_particle(phys, jit=_plain):
     THREE_D = phys.dim == 3
     # a full support gives A = I (the kernel's normalisation): det 1
     LIMIT = F(GRADIENT_DET_FRACTION)
-    w, dw = make_kernel(phys.kernel, F, jit)
+    _, dw = make_kernel(phys.kernel, F, jit)
     det3 = make_det3(F, jit)
 
     def body(ctx, j, rx, ry, rz, r2, posm, velr, kind, aux, acc):

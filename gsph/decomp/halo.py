@@ -20,6 +20,7 @@ import math
 
 import numpy as np
 
+from ..pairs import uses_density_gradient
 from .ops import column_cells, ranges_of
 
 HALO_FIELDS = ("posm", "velr", "kind", "pid")
@@ -31,16 +32,17 @@ def halo_width(sim) -> int:
 
     R = the search reach in columns (Physics.cell_reach). The force pass of an owned particle
     reads particles up to R columns beyond the slab face. With SPS the stress of such a halo
-    copy comes from its own neighbours, R columns further: 2R; so does the density gradient of Antuono's diffusion. With mDBC the density of a
-    halo wall particle (R columns out) comes from the fluid within 2h of its ghost node x_g =
-    x + 2 d n, which lies up to G = max |2 d n_x| further along x: 2R + ceil(G / cell) columns
+    copy comes from its own neighbours, R columns further: 2R; so does the density gradient of
+    Antuono's diffusion. With mDBC the density of a halo wall particle (R columns out) comes
+    from the fluid within 2h of its ghost node x_g = x + 2 d n, which lies up to
+    G = max |2 d n_x| further along x: 2R + ceil(G / cell) columns
     (an owned wall particle's ghost node needs R + ceil(G / cell)). Moving boundary particles
     (kind 2) count 2 d in any direction (bodies turn) plus half the skin (they move within a
     step; fixed walls do not)."""
     phys = sim.phys
     R = int(phys.cell_reach)
     width = R
-    if phys.viscosity == "sps" or phys.diffusion == "antuono":
+    if phys.viscosity == "sps" or uses_density_gradient(phys):
         width = 2 * R
     if phys.boundary == "mdbc":
         width = 2 * R + int(math.ceil(mdbc_ghost_reach(sim) / sim.grid.cell[0]))
