@@ -6,6 +6,7 @@
 #   PART=C bash benchmarks/gpu_session6.sh   # issues 3, 7: MPI overlap on one card, phases of the reference scene
 #   DO="tests mpi tts" bash benchmarks/gpu_session6.sh   # any steps, in this order (step_* below)
 #   PART=W DO=waves WAVE_JOBS="..." bash benchmarks/gpu_session6.sh   # wavemaker runs side by side
+#   PART=D DO="disp waves" bash benchmarks/gpu_session6.sh   # the periodic dispersion runs beside wavemaker runs
 # Every part writes under $OUT (default out/gpu6) and ends with one tarball gpu6_$PART.tar.gz, cut in
 # 15 MiB parts (the device returns files of 16 MiB at most). Carry .whl and .data (cp -r ../shared/data .data).
 set -u
@@ -229,6 +230,20 @@ step_waves() {   # issue 9: many single regular-wave runs side by side (2D runs 
   for r in $(find "$V" -name run.json -path '*wavemaker*' -printf '%h\n' | sort); do [ -f "$r/transect.nc" ] && runs+=("$r"); done
   [ ${#runs[@]} -gt 0 ] && python3 validation/wavemaker.py --slide "${runs[@]}" > "$V/slide.txt" 2>&1; tail -40 "$V/slide.txt"
 }
+step_disp() {    # issue 9: the scheme's own dispersion (validation/dispersion.py: periodic standing waves, no walls
+  # or paddle) at the flume runs' resolutions, in the background while the steps after it run (the card
+  # time-slices; the call's end waits for it). DISP_JOBS: one line of dispersion.py arguments a process
+  # (default kh 3 at d/80 and d/120, H/d 0.06 and 0.12: a/dp 2-7, where the CPU's d/24-d/60 had 0.6-1.5).
+  local V="$O/disp"; mkdir -p "$V"
+  local jobs=${DISP_JOBS:-"--kh 3 --n 80,120 --height 0.06
+--kh 3 --n 80,120 --height 0.12"}
+  local i=0 a
+  while IFS= read -r a; do
+    i=$((i + 1)); [ -n "$a" ] || continue
+    ( timeout $(( $(left) - 25 )) python3 validation/dispersion.py --backend cuda --quiet --out "$V" $a \
+        > "$V/disp$i.log" 2>&1; echo "disp job $i rc=$? ($a)"; grep -v -i warn "$V/disp$i.log" | tail -12 ) &
+  done <<< "$jobs"
+}
 step_p1fine() {  # issue 9: P1 at dp 0.008 to 0.6 s with free-slip walls (the thin front's bed friction)
   timeout "$(lim 300)" python3 validation/spheric2.py --backend cuda --dp 0.008 --t-end 0.6 --tag free_slip \
     --set physics.wall_slip=free_slip --out "$O/p1" --quiet > "$O/p1_fine_free_slip.log" 2>&1
@@ -313,6 +328,7 @@ for st in $DO; do
   echo "== $st ($(left) s left)"; "step_$st"
 done
 
+wait   # background steps (disp)
 rm -rf "$O"/*/*/particles "$O"/*/*/*/particles "$O"/*/*/checkpoint "$O"/*/*/*/checkpoint "$O"/mpi/*/particles "$O"/mpi/*/checkpoint
 # what comes back from the device: at most 8 files of 16 MiB (64 MiB in all); a 51 MB tarball
 # (18:27 UTC, session 7) came back as nothing. Snapshots go first, then the tarball is cut in
