@@ -5,7 +5,8 @@
 - MLS reproduces a linear density field exactly (double), Shepard does not.
 - mDBC: the CUDA simulator gives the CPU's state (2D and 3D, no-slip and free-slip, with MLS);
   a wall particle's density is the first-order extrapolation of a linear fluid density
-  (its ghost node mirrored across the wall); bad input names the key.
+  (its ghost node mirrored across the wall); with no-slip walls the continuity equation sees the
+  impermeable mirror (fluid sped up along a wall reads the bulk's d rho/dt); bad input names the key.
 The 2 s hydrostatic column and the dam break with mDBC are in test_models_walls.py and
 test_models_dambreak.py."""
 
@@ -169,6 +170,52 @@ def test_mdbc_wall_density_is_the_first_order_extrapolation(backend):
     print(f"mDBC floor density: max relative error {err.max():.2e} over {floor.sum()} particles")
     assert err.max() < 1e-10
     assert (got[floor] > 1000.0 + 1e-3).all()    # the extrapolation, not the rho0 clamp
+
+
+@pytest.mark.parametrize("backend", [CPU, CUDA])
+def test_mdbc_no_slip_continuity_sees_the_impermeable_mirror(backend):
+    """Fluid moving up a wall faster the higher it is, v = (0, a y): the no-slip wall shows
+    -v_g = (0, -a y), a mirror whose divergence is -a, so with it in the continuity equation
+    the fluid next to the wall reads d rho/dt far from the bulk's -rho a (this compressed the
+    fluid at the walls of a sloshing tank until it went unstable, docs/scenes.md). The
+    impermeable form shows the continuity equation v_g with its normal part reversed, the
+    field's own continuation: the particles next to the wall read the bulk's value."""
+    dp, h_over_dp, depth, a = 0.02, 1.3, 0.5, 1.0
+    h = h_over_dp * dp
+    got = {}
+    for mode in ("impermeable", "no_slip"):
+        case = tank_case(dim=2, dp=dp, width=0.4, depth=depth, height=0.6, time={"t_end": 1.0, "max_steps": 1},
+                         physics={"precision": "double", "boundary": "mdbc", "wall_slip": "no_slip",
+                                  "mdbc_continuity": mode, "viscosity": "laminar"})
+        sim = Simulation(case, backend=backend(), write_output=False, log=lambda m: None)
+        sim.sort()
+        st = sim.ws.state
+        b = sim.backend
+        posm = np.array(b.to_host(st.posm)); velr = np.array(b.to_host(st.velr))
+        fluid = np.asarray(b.to_host(st.kind)) == 0
+        x, y = posm[:, 0], posm[:, 1]
+        velr[:, :3] = 0.0
+        velr[fluid, 1] = a * y[fluid]
+        velr[:, 3] = 1000.0
+        posm[:, 3] = 1000.0 * dp ** 2
+        st.posm = b.to_device(posm); st.velr = b.to_device(velr)
+        acc = b.to_device(np.zeros((sim.ws.n, 4)))
+        sim.kernels.forces(sim.ws, st.posm, st.velr, acc)
+        rate = np.asarray(b.to_host(acc))[:, 3] / (1000.0 * a)
+        # rows whose wall neighbours' ghost nodes see a whole kernel of fluid (no floor, no surface)
+        mid = (y > 5 * h) & (y < depth - 5 * h)
+        near = fluid & mid & (x < 2 * h)
+        bulk = fluid & mid & (x > 3 * h) & (x < 0.4 - 3 * h)
+        assert near.sum() >= 12 and bulk.sum() >= 40
+        got[mode] = (rate[near], rate[bulk])
+    near, bulk = got["impermeable"]
+    print(f"d rho/dt / (rho a): bulk {bulk.mean():.6f}, next to the wall impermeable "
+          f"{near.min():.6f}..{near.max():.6f}, no-slip {got['no_slip'][0].min():.6f}..{got['no_slip'][0].max():.6f}")
+    assert -1.1 < bulk.mean() < -0.9 and np.ptp(bulk) < 1e-10
+    np.testing.assert_allclose(near, bulk.mean(), rtol=0.0, atol=1e-10)
+    # the no-slip mirror in the continuity equation: the first column reads under 0.7 of it
+    assert got["no_slip"][0].max() > 0.7 * bulk.mean()
+    np.testing.assert_allclose(got["no_slip"][1], bulk, rtol=0.0, atol=1e-12)
 
 
 @pytest.mark.parametrize("physics,key,words", [

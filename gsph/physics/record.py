@@ -28,6 +28,7 @@ class Physics:
     boundary: str = "dynamic"          # dynamic | mdbc | lennard_jones | monaghan_kajtar
     gamma: float = 7.0
     wall_slip: str = "no_slip"         # no_slip | free_slip: viscous coupling with wall particles
+    mdbc_continuity: str = "impermeable"  # mdbc no-slip: the wall velocity the continuity equation sees
     density_reinit: str = "none"       # none | shepard | mls (a pass every N steps)
     xsph: bool = False                 # XSPH velocity correction of the positions
     shifting: bool = False             # particle shifting after every step (a pass of its own)
@@ -59,7 +60,8 @@ class Physics:
         periodic = "".join(a for a, on in (("x", self.periodic_x), ("y", self.periodic_y)) if on)
         return (f"{self.dim}D {self.precision}, kernel {self.kernel}, viscosity {self.viscosity}, "
                 f"diffusion {self.diffusion}, shepard {'on' if self.shepard else 'off'}, "
-                f"boundary {self.boundary} ({self.wall_slip.replace('_', '-')}), "
+                f"boundary {self.boundary} ({self.wall_slip.replace('_', '-')}"
+                + ("; continuity with the no-slip mirror" if self.mdbc_continuity == "no_slip" else "") + "), "
                 + ("wall mirror on, " if self.wall_mirror and self.repulsive_walls else "")
                 + f"Tait gamma {self.gamma:g}, "
                 f"density re-init {self.density_reinit}, xsph {'on' if self.xsph else 'off'}, "
@@ -75,6 +77,9 @@ class Physics:
         return cls(dim=case.domain.dim, precision=p.precision, kernel=case.sph.kernel,
                    viscosity=p.viscosity, diffusion=p.diffusion, shepard=p.shepard,
                    boundary=p.boundary, gamma=float(p.gamma), wall_slip=p.wall_slip,
+                   # one compiled variant where the choice does not apply
+                   mdbc_continuity=(p.mdbc_continuity if p.boundary == "mdbc" and p.wall_slip == "no_slip"
+                                    else "impermeable"),
                    density_reinit=p.density_reinit, xsph=p.xsph > 0, shifting=p.shifting > 0,
                    periodic_x="x" in periodic, periodic_y="y" in periodic,
                    planes=sum(g.fill == "analytic" for g in case.geometry), wall_mirror=p.wall_mirror,
