@@ -208,15 +208,18 @@ step_waves() {   # issue 9: many single regular-wave runs side by side (2D runs 
   # time-slices between processes: seven at a time gave each run a fifth of the steps/s of two at a
   # time (RESULTS.md, seventeenth session), so WAVE_P defaults to 2.
   local V="$O/waves"; mkdir -p "$V"
-  # the default: what the seventeenth session left open (d/80 kh 3's height still rising at 10 s; the
-  # gentler kh 3 wave against the linear relation; the d/80 kh 1 wave on the fixed flume), ~2 calls
-  local jobs=${WAVE_JOBS:-"--kinds piston --kh 3 --n 80 --set time.t_end=14.0 --out $V/long
---kinds piston --kh 3 --n 80 --height 0.06
---kinds piston --kh 3 --n 60 --height 0.06
---kinds flap --kh 3 --n 60
---kinds piston --kh 2 --n 60
---kinds piston --kh 1 --n 80 --wavelengths 3
---kinds piston --kh 1 --n 80 --wavelengths 3 --set sph.h_over_dp=2.2"}
+  # the default: what the twenty-first session left open, the flume at h = 2.2 dp from d/60 on (the
+  # periodic standing wave's own dispersion at d/80 is -1.5 % in k at h 1.7 dp, -0.13 % at 2.2 dp;
+  # benchmarks/RESULTS.md, twenty-first session): the gentle kh 3 wave (with mean.nc in its settled
+  # window), the case's kh 3 and kh 2 heights: about 2-3 calls, each given its lines with WAVE_JOBS
+  local M="--set output.fields.x=[0.5,1.5,0.02] --set output.fields.y=[0.1,0.245,0.005] --set output.mean.spin_up=8.3612 --set output.mean.period=0.5805388"
+  local jobs=${WAVE_JOBS:-"--kinds piston --kh 3 --n 80 --height 0.06 --set sph.h_over_dp=2.2 --set time.t_end=12.0 $M
+--kinds flap --kh 3 --n 80 --height 0.06 --set sph.h_over_dp=2.2 --set time.t_end=12.0
+--kinds piston --kh 3 --n 60 --height 0.06 --set sph.h_over_dp=2.2 --set time.t_end=12.0
+--kinds flap --kh 3 --n 60 --height 0.06 --set sph.h_over_dp=2.2 --set time.t_end=12.0
+--kinds piston --kh 3 --n 80 --set sph.h_over_dp=2.2
+--kinds flap --kh 3 --n 80 --set sph.h_over_dp=2.2
+--kinds piston --kh 2 --n 80 --set sph.h_over_dp=2.2"}
   export END V
   printf '%s\n' "$jobs" | nl -w2 -s' ' | xargs -P "${WAVE_P:-2}" -L 1 bash -c '
     i=$1; shift; l=$(( END - $(date +%s) - 30 )); [ $l -gt 20 ] || { echo "waves: no time for job $i: $*"; exit 0; }
@@ -233,10 +236,11 @@ step_waves() {   # issue 9: many single regular-wave runs side by side (2D runs 
 step_disp() {    # issue 9: the scheme's own dispersion (validation/dispersion.py: periodic standing waves, no walls
   # or paddle) at the flume runs' resolutions, in the background while the steps after it run (the card
   # time-slices; the call's end waits for it). DISP_JOBS: one line of dispersion.py arguments a process
-  # (default kh 3 at d/80 and d/120, H/d 0.06 and 0.12: a/dp 2-7, where the CPU's d/24-d/60 had 0.6-1.5).
+  # (default: h = 2.2 dp at d/60 and d/120, H/d 0.06 and 0.12, whether its +0.07 % at d/80 holds; the
+  # h 1.7 dp rows, d/24-d/120, are in benchmarks/RESULTS.md, twentieth and twenty-first sessions).
   local V="$O/disp"; mkdir -p "$V"
-  local jobs=${DISP_JOBS:-"--kh 3 --n 80,120 --height 0.06
---kh 3 --n 80,120 --height 0.12"}
+  local jobs=${DISP_JOBS:-"--kh 3 --n 60,120 --height 0.06 --set sph.h_over_dp=2.2
+--kh 3 --n 120 --height 0.12 --set sph.h_over_dp=2.2"}
   local i=0 a
   while IFS= read -r a; do
     i=$((i + 1)); [ -n "$a" ] || continue
