@@ -361,7 +361,7 @@ def make_force_particle(phys, jit=_plain):
     XSPH = bool(phys.xsph)
     MORRIS = uses_morris(phys)
     MDBC = phys.boundary == "mdbc"
-    MDBC_NO_SLIP = MDBC and NO_SLIP and phys.mdbc_continuity == "impermeable"
+    MDBC_IMPERMEABLE = MDBC and NO_SLIP and phys.mdbc_continuity == "impermeable"
     PLANES = phys.planes > 0
     NPLANES = np.uint32(phys.planes)
     PBASE = np.uint32(P_PLANES); U6 = np.uint32(6); U4 = np.uint32(4); U5 = np.uint32(5)
@@ -445,7 +445,7 @@ def make_force_particle(phys, jit=_plain):
             mj = F(posm[j, U3]); rhoj = velr[j, U3]
             du = ui - velr[j, U0]; dv = vi - velr[j, U1]; dwz = wi - velr[j, U2]
             vr = du * rx + dv * ry + dwz * rz
-            if MDBC_NO_SLIP and fluid_i and not fluid_j and kind[j] == WALL_K:
+            if MDBC_IMPERMEABLE and fluid_i and not fluid_j and kind[j] == WALL_K:
                 # the no-slip wall shows -v_g (the viscous terms need it), a mirror whose divergence
                 # is not zero where the flow speeds up along the wall: the continuity equation sees
                 # the impermeable mirror, v_g with its normal part reversed (2 (s.n) n - s for s = -v_g)
