@@ -445,20 +445,19 @@ def make_force_particle(phys, jit=_plain):
             mj = F(posm[j, U3]); rhoj = velr[j, U3]
             du = ui - velr[j, U0]; dv = vi - velr[j, U1]; dwz = wi - velr[j, U2]
             vr = du * rx + dv * ry + dwz * rz
+            vc = vr
             if MDBC_IMPERMEABLE and fluid_i and not fluid_j and kind[j] == WALL_K:
-                # the no-slip wall shows -v_g (the viscous terms need it), a mirror whose divergence
-                # is not zero where the flow speeds up along the wall: the continuity equation sees
-                # the impermeable mirror, v_g with its normal part reversed (2 (s.n) n - s for s = -v_g)
+                # the no-slip wall shows s = -v_g (the viscous terms need it), a mirror whose
+                # divergence is not zero where the flow speeds up along the wall: the continuity
+                # equation sees the impermeable mirror 2 (s.n) n - s (v_g with its normal part
+                # reversed), i.e. v_i - s plus twice s's tangential part
                 pj = np.uint32(pid[j])
                 if wgeo[pj, U3] > ZERO:
                     nx = wgeo[pj, U0]; ny = wgeo[pj, U1]; nz = wgeo[pj, U2]
                     su = velr[j, U0]; sv = velr[j, U1]; sw = velr[j, U2]
-                    sn = TWO * (su * nx + sv * ny + sw * nz)
-                    drho += mj * ((ui + su - sn * nx) * rx + (vi + sv - sn * ny) * ry + (wi + sw - sn * nz) * rz) * fgrad
-                else:
-                    drho += mj * vr * fgrad
-            else:
-                drho += mj * vr * fgrad
+                    vc += TWO * ((su * rx + sv * ry + sw * rz)
+                                 - (su * nx + sv * ny + sw * nz) * (nx * rx + ny * ry + nz * rz))
+            drho += mj * vc * fgrad
             if fluid_i:
                 volj = mj / rhoj
                 wq = ZERO
